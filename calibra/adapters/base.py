@@ -1,0 +1,83 @@
+"""What every adapter hands the engine: a description of the landed data, and what disagreed."""
+
+import hashlib
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pyarrow as pa
+
+CRITICAL, WARNING, INFO = "critical", "warning", "info"
+
+
+@dataclass
+class Feature:
+    name: str
+    dtype: str
+    shape: list[int]
+    kind: str  # action | state | numeric | image | video | index | other
+    names: list[str] | None = None
+
+
+@dataclass
+class Finding:
+    """Something the adapter saw that disagrees with what the dataset says of itself."""
+
+    check: str
+    severity: str
+    message: str
+    scope: str = "dataset"  # dataset | episode | file
+    episode_index: int | None = None
+    file: str | None = None
+
+
+@dataclass
+class Landing:
+    """A landed source: where its Parquet is and how its columns map to the canonical views."""
+
+    source: str
+    root: Path
+    format: str
+    format_version: str
+    fps: float
+    robot: str | None
+    features: list[Feature]
+    action_key: str
+    state_key: str | None
+    key_notes: list[str]
+    data_files: list[Path]
+    # Canonical column -> SQL expression over the source columns, for the steps view.
+    columns: dict[str, str]
+    extra_columns: list[str]
+    image_columns: list[str]
+    episodes: pa.Table
+    findings: list[Finding] = field(default_factory=list)
+    declared: dict = field(default_factory=dict)
+    revision: str | None = None
+    action_dim: int | None = None
+    state_dim: int | None = None
+
+
+def file_key(path: Path) -> str:
+    """A short key that changes whenever the file at ``path`` is rewritten."""
+    st = path.stat()
+    return hashlib.sha1(f"{path}|{st.st_size}|{st.st_mtime_ns}".encode()).hexdigest()[:16]
+
+
+def tree_fingerprint(root: Path, folders: tuple[str, ...], extra: str = "") -> str:
+    """Fingerprint of every file under ``root/<folder>``: relative paths, sizes, mtimes."""
+    h = hashlib.sha256(extra.encode())
+    for folder in folders:
+        base = root / folder
+        if not base.exists():
+            continue
+        for dirpath, dirnames, filenames in os.walk(base):
+            dirnames.sort()
+            for name in sorted(filenames):
+                p = Path(dirpath) / name
+                try:
+                    st = p.stat()
+                except OSError:
+                    continue
+                h.update(f"{p.relative_to(root)}|{st.st_size}|{st.st_mtime_ns}\n".encode())
+    return h.hexdigest()

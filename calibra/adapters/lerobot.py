@@ -1,0 +1,354 @@
+"""LeRobot datasets, codebase v2.0 / v2.1 (one Parquet per episode) and v3.0 (chunked files).
+
+Nothing is copied: the steps view reads the source Parquet directly with the feature columns
+renamed. Landing reads only the footers, the episode_index / frame_index / timestamp columns and
+the widths of action and state, and compares what it finds with what meta/ declares.
+"""
+
+import json
+from pathlib import Path
+
+import duckdb
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from calibra.adapters import lerobot_layout as layout
+from calibra.adapters.base import (
+    CRITICAL,
+    INFO,
+    WARNING,
+    Feature,
+    Finding,
+    Landing,
+    file_key,
+    tree_fingerprint,
+)
+from calibra.errors import BadInput
+
+NAME = "lerobot"
+
+
+def detect(path: Path) -> bool:
+    return path.is_dir() and (path / layout.INFO_PATH).is_file()
+
+
+def fingerprint(path: Path) -> str:
+    return tree_fingerprint(path, ("meta", layout.DATA_DIR))
+
+
+def _read_info(root: Path) -> dict:
+    info_path = root / layout.INFO_PATH
+    try:
+        info = json.loads(info_path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise BadInput(info_path, f"cannot be read as JSON ({exc})") from None
+    if not isinstance(info, dict):
+        raise BadInput(info_path, "is not a JSON object")
+    return info
+
+
+def _flat_names(names) -> list[str] | None:
+    # v2.1 exports sometimes nest the list ([[...]]), and some write {"motors": [...]}.
+    if isinstance(names, dict):
+        names = next(iter(names.values()), None)
+    if isinstance(names, list) and len(names) == 1 and isinstance(names[0], list):
+        names = names[0]
+    if isinstance(names, list) and all(isinstance(n, str) for n in names):
+        return names
+    return None
+
+
+def _features(info: dict) -> list[Feature]:
+    out = []
+    for name, spec in (info.get("features") or {}).items():
+        if not isinstance(spec, dict):
+            continue
+        dtype = str(spec.get("dtype", "unknown"))
+        shape = [int(s) for s in spec.get("shape") or [] if isinstance(s, int | float)]
+        if dtype in layout.IMAGE_DTYPES:
+            kind = dtype
+        elif name in layout.INDEX_COLUMNS:
+            kind = "index"
+        elif dtype.startswith(("float", "int", "uint", "bool")):
+            kind = "numeric"
+        else:
+            kind = "other"
+        out.append(Feature(name, dtype, shape, kind, _flat_names(spec.get("names"))))
+    return out
+
+
+def _pick_key(requested, candidates, available, role, path) -> tuple[str | None, str | None]:
+    if requested:
+        if requested not in available:
+            raise BadInput(path, f"has no column '{requested}' for --{role}-key (columns: {sorted(available)})")
+        return requested, None
+    for key in candidates:
+        if key in available:
+            default = candidates[0]
+            note = None if key == default else f"{role}: using '{key}' (no '{default}' column)"
+            return key, note
+    return None, None
+
+
+def _is_image_column(field: pa.Field) -> bool:
+    t = field.type
+    if pa.types.is_binary(t) or pa.types.is_large_binary(t):
+        return True
+    return pa.types.is_struct(t) and any(t.field(i).name == "bytes" for i in range(t.num_fields))
+
+
+def _scan_data_files(root: Path, action_key: str | None, findings: list[Finding]):
+    """Read every footer under data/; keep the files that hold this dataset's frames.
+
+    Files that are not this dataset's frames are reported once per folder, not once per file:
+    a recorder's side folder of 171 JSON files is one finding, not 171.
+    """
+    good, schemas = [], {}
+    strays: dict[tuple[str, str], list[str]] = {}
+    data_dir = root / layout.DATA_DIR
+    files = sorted(p for p in data_dir.rglob("*") if p.is_file() and not p.name.startswith("."))
+    for p in files:
+        rel = str(p.relative_to(root))
+        try:
+            schema = pq.read_schema(p)
+        except Exception as exc:  # pyarrow raises several kinds for a damaged file
+            if p.suffix == ".parquet":
+                findings.append(Finding("unreadable_file", CRITICAL,
+                                        f"{rel} cannot be read as Parquet ({exc}); its episodes are missing",
+                                        scope="file", file=rel))
+            else:
+                strays.setdefault((str(Path(rel).parent), "is not Parquet"), []).append(p.name)
+            continue
+        names = set(schema.names)
+        if "episode_index" not in names or (action_key and action_key not in names):
+            strays.setdefault((str(Path(rel).parent), "has another schema"), []).append(p.name)
+            continue
+        if p.suffix != ".parquet":
+            findings.append(Finding("file_name", WARNING, f"{rel} holds frames but has no .parquet extension",
+                                    scope="file", file=rel))
+        good.append(p)
+        schemas[p] = schema
+    for (folder, why), names in sorted(strays.items()):
+        shown = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+        severity = INFO if why == "is not Parquet" else WARNING
+        findings.append(Finding("stray_file", severity,
+                                f"{len(names)} file(s) in {folder}/ {why} and were ignored: {shown}",
+                                scope="file", file=f"{folder}/{names[0]}"))
+    return good, schemas
+
+
+def _declared_episodes(root: Path, version: str, findings: list[Finding]) -> dict[int, dict]:
+    """episode_index -> {'length', 'task'} as meta/ declares them."""
+    declared: dict[int, dict] = {}
+    if version == "v3.0":
+        files = sorted((root / layout.EPISODES_DIR).rglob("*.parquet"))
+        for p in files:
+            try:
+                t = pq.read_table(p, columns=None)
+            except Exception as exc:
+                findings.append(Finding("unreadable_file", CRITICAL, f"{p.relative_to(root)}: {exc}",
+                                        scope="file", file=str(p.relative_to(root))))
+                continue
+            cols = set(t.column_names)
+            for row in t.select([c for c in ("episode_index", "length", "tasks") if c in cols]).to_pylist():
+                tasks = row.get("tasks") or []
+                declared[int(row["episode_index"])] = {
+                    "length": row.get("length"),
+                    "task": tasks[0] if tasks else None,
+                }
+        return declared
+    path = root / layout.EPISODES_JSONL
+    if not path.exists():
+        return declared
+    for lineno, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+            tasks = row.get("tasks") or []
+            declared[int(row["episode_index"])] = {"length": row.get("length"), "task": tasks[0] if tasks else None}
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+            findings.append(Finding("metadata", WARNING, f"{layout.EPISODES_JSONL} line {lineno} is not a valid episode record"))
+    return declared
+
+
+def _tasks(root: Path, version: str) -> dict[int, str]:
+    if version == "v3.0":
+        path = root / layout.TASKS_PARQUET
+        if not path.exists():
+            return {}
+        t = pq.read_table(path)
+        text_col = "task" if "task" in t.column_names else next(
+            (c for c in t.column_names if c != "task_index"), None)
+        if text_col is None or "task_index" not in t.column_names:
+            return {}
+        return {int(i): str(s) for i, s in zip(t["task_index"].to_pylist(), t[text_col].to_pylist())}
+    path = root / layout.TASKS_JSONL
+    out = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            try:
+                row = json.loads(line)
+                out[int(row["task_index"])] = str(row["task"])
+            except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+                continue
+    return out
+
+
+def _episode_frames(files: list[Path], fps: float, has_ts: bool, action_key: str, state_key: str | None):
+    """One row per (episode, file): frame counts, time span and vector widths, read from the data."""
+    ts = "timestamp" if has_ts else f"frame_index / {float(fps)}"
+    state_len = f'len("{state_key}")' if state_key else "NULL"
+    con = duckdb.connect()
+    sql = f"""
+        SELECT episode_index::BIGINT AS episode_index, filename,
+               count(*) AS n_frames, min({ts})::DOUBLE AS t0, max({ts})::DOUBLE AS t1,
+               min(len("{action_key}")) AS action_dim_min, max(len("{action_key}")) AS action_dim_max,
+               min({state_len}) AS state_dim_min, max({state_len}) AS state_dim_max
+        FROM read_parquet($files, filename = true, union_by_name = true)
+        GROUP BY ALL ORDER BY episode_index, filename
+    """
+    return con.execute(sql, {"files": [str(f) for f in files]}).fetchall()
+
+
+def land(root: Path, source: str, action_key: str | None = None, state_key: str | None = None) -> Landing:
+    """Describe a local LeRobot folder as a Landing; raise BadInput when it cannot be used."""
+    root = Path(root)
+    info = _read_info(root)
+    findings: list[Finding] = []
+    version = str(info.get("codebase_version", "v2.1"))
+    if version not in layout.CODEBASE_VERSIONS:
+        findings.append(Finding("metadata", WARNING,
+                                f"codebase_version '{version}' is not one Calibra knows; read as v2.1"))
+        version = "v3.0" if (root / layout.EPISODES_DIR).is_dir() else "v2.1"
+    try:
+        fps = float(info.get("fps") or 0)
+    except (TypeError, ValueError):
+        fps = 0.0
+    if fps <= 0:
+        raise BadInput(root / layout.INFO_PATH, "declares no positive fps")
+    features = _features(info)
+
+    declared_keys = {f.name for f in features}
+    probe_findings: list[Finding] = []
+    files, schemas = _scan_data_files(root, None, probe_findings)
+    if not files:
+        raise BadInput(root / layout.DATA_DIR, "holds no readable Parquet file with an episode_index column")
+    available = set().union(*(set(s.names) for s in schemas.values()))
+    action, action_note = _pick_key(action_key, layout.ACTION_KEYS, available, "action", root)
+    if action is None:
+        raise BadInput(root, f"has no action column (looked for {', '.join(layout.ACTION_KEYS)}); "
+                             f"name one with --action-key (columns: {', '.join(sorted(available))})")
+    state, state_note = _pick_key(state_key, layout.STATE_KEYS, available, "state", root)
+    # Now that the action key is known, rescan so files without it count as strays.
+    files, schemas = _scan_data_files(root, action, findings)
+    if not files:
+        raise BadInput(root / layout.DATA_DIR, f"no data file has the '{action}' column")
+    notes = [n for n in (action_note, state_note) if n]
+    if state is None:
+        notes.append("state: none found; state metrics will be empty (name one with --state-key)")
+
+    image_columns = sorted({f.name for f in features if f.kind in layout.IMAGE_DTYPES} | {
+        fld.name for s in schemas.values() for fld in s if _is_image_column(fld)})
+    for f in features:
+        if f.name == action:
+            f.kind = "action"
+        elif f.name == state:
+            f.kind = "state"
+    for col in sorted(available - declared_keys - set(layout.INDEX_COLUMNS)):
+        if col not in image_columns:
+            findings.append(Finding("metadata", INFO, f"column '{col}' is in the data but not in info.json features"))
+    extras = sorted(
+        c for c in available
+        if c not in image_columns and c not in layout.INDEX_COLUMNS and c not in (action, state)
+        and all(_numeric(s.field(c).type) for s in schemas.values() if c in s.names)
+    )
+    has_ts = all("timestamp" in s.names for s in schemas.values())
+
+    try:
+        rows = _episode_frames(files, fps, has_ts, action, state)
+    except duckdb.Error as exc:
+        raise BadInput(root / layout.DATA_DIR, f"data files cannot be read together ({exc})") from None
+
+    declared = _declared_episodes(root, version, findings)
+    tasks = _tasks(root, version)
+    by_episode: dict[int, dict] = {}
+    for ep, fname, n, t0, t1, amin, amax, smin, smax in rows:
+        rel = str(Path(fname).resolve().relative_to(root.resolve()))
+        e = by_episode.setdefault(ep, {"n": 0, "t0": t0, "t1": t1, "files": [], "keys": []})
+        e["n"] += n
+        e["t0"], e["t1"] = min(e["t0"], t0), max(e["t1"], t1)
+        e["files"].append(rel)
+        e["keys"].append(file_key(Path(fname)))
+        if amin != amax:
+            findings.append(Finding("ragged_vector", WARNING, f"action width varies from {amin} to {amax}",
+                                    scope="episode", episode_index=ep, file=rel))
+        if state and smin != smax:
+            findings.append(Finding("ragged_vector", WARNING, f"state width varies from {smin} to {smax}",
+                                    scope="episode", episode_index=ep, file=rel))
+    action_dim = max((r[5] or 0) for r in rows) if rows else None
+    state_dim = max((r[7] or 0) for r in rows) if rows and state else None
+    if state and action_dim != state_dim:
+        notes.append(f"action has {action_dim} dimensions and state {state_dim}")
+
+    _compare_with_meta(info, declared, by_episode, findings)
+
+    episode_ids = sorted(by_episode)
+    table = pa.table({
+        "episode_index": pa.array(episode_ids, pa.int64()),
+        "n_frames": pa.array([by_episode[e]["n"] for e in episode_ids], pa.int64()),
+        "duration_s": pa.array([by_episode[e]["t1"] - by_episode[e]["t0"] for e in episode_ids], pa.float64()),
+        "fps": pa.array([fps] * len(episode_ids), pa.float64()),
+        "task": pa.array([(declared.get(e) or {}).get("task") or tasks.get(0) for e in episode_ids], pa.string()),
+        "declared_length": pa.array([(declared.get(e) or {}).get("length") for e in episode_ids], pa.int64()),
+        "source_file": pa.array([";".join(by_episode[e]["files"]) for e in episode_ids], pa.string()),
+        "source_key": pa.array([":".join(by_episode[e]["keys"]) for e in episode_ids], pa.string()),
+    })
+    ts_expr = '"timestamp"' if has_ts else f"frame_index / {fps}"
+    columns = {
+        "episode_index": '"episode_index"',
+        "frame_index": '"frame_index"',
+        "timestamp": ts_expr,
+        "action": f'"{action}"',
+        "state": f'"{state}"' if state else "NULL",
+    }
+    return Landing(
+        source=source, root=root, format=NAME, format_version=version, fps=fps,
+        robot=info.get("robot_type"), features=features, action_key=action, state_key=state,
+        key_notes=notes, data_files=files, columns=columns, extra_columns=extras,
+        image_columns=image_columns, episodes=table, findings=findings,
+        declared={k: info.get(k) for k in ("total_episodes", "total_frames", "total_tasks")},
+        action_dim=action_dim, state_dim=state_dim,
+    )
+
+
+def _numeric(t: pa.DataType) -> bool:
+    if pa.types.is_list(t) or pa.types.is_large_list(t) or pa.types.is_fixed_size_list(t):
+        t = t.value_type
+    return pa.types.is_integer(t) or pa.types.is_floating(t) or pa.types.is_boolean(t)
+
+
+def _compare_with_meta(info: dict, declared: dict, found: dict, findings: list[Finding]) -> None:
+    total_episodes, total_frames = info.get("total_episodes"), info.get("total_frames")
+    n_frames = sum(e["n"] for e in found.values())
+    if isinstance(total_episodes, int) and total_episodes != len(found):
+        findings.append(Finding("metadata", WARNING,
+                                f"info.json declares {total_episodes} episodes; the data holds {len(found)}"))
+    if isinstance(total_frames, int) and total_frames != n_frames:
+        findings.append(Finding("metadata", WARNING,
+                                f"info.json declares {total_frames} frames; the data holds {n_frames}"))
+    missing = sorted(set(declared) - set(found))
+    if missing:
+        shown = ", ".join(map(str, missing[:10])) + (" …" if len(missing) > 10 else "")
+        findings.append(Finding("missing_episodes", WARNING,
+                                f"{len(missing)} episodes declared in meta/ have no data: {shown}"))
+    undeclared = sorted(set(found) - set(declared)) if declared else []
+    if undeclared:
+        findings.append(Finding("metadata", WARNING,
+                                f"{len(undeclared)} episodes in the data are not declared in meta/"))
+    for ep, e in found.items():
+        length = (declared.get(ep) or {}).get("length")
+        if isinstance(length, int) and length != e["n"]:
+            findings.append(Finding("episode_length", WARNING,
+                                    f"meta/ declares {length} frames; the data holds {e['n']}",
+                                    scope="episode", episode_index=ep))

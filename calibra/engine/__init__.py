@@ -1,0 +1,1 @@
+"""The engine: workspace, catalog (DuckDB views and macros), and materialisation of metrics."""

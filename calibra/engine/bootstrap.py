@@ -1,0 +1,29 @@
+"""Dataset-level means with percentile bootstrap intervals, resampled over episodes."""
+
+import numpy as np
+
+N_RESAMPLES = 1000
+LEVEL = 0.95
+SEED = 0
+
+
+def mean_interval(values: np.ndarray, n_resamples: int = N_RESAMPLES, level: float = LEVEL,
+                  seed: int = SEED) -> tuple[float, float, float]:
+    """(mean, ci_low, ci_high) of ``values``; NaN-free input, episodes as the resampling unit."""
+    values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        return float("nan"), float("nan"), float("nan")
+    mean = float(values.mean())
+    if values.size == 1:
+        return mean, mean, mean
+    rng = np.random.default_rng(seed)
+    means = np.empty(n_resamples)
+    # Chunks keep the index matrix small for datasets of many thousands of episodes.
+    chunk = max(1, 2_000_000 // values.size)
+    for start in range(0, n_resamples, chunk):
+        stop = min(n_resamples, start + chunk)
+        idx = rng.integers(0, values.size, size=(stop - start, values.size))
+        means[start:stop] = values[idx].mean(axis=1)
+    alpha = (1.0 - level) / 2.0
+    low, high = np.quantile(means, [alpha, 1.0 - alpha])
+    return mean, float(low), float(high)

@@ -1,0 +1,109 @@
+"""The catalog: a DuckDB database with every view of sql/ and every macro of macros/ defined.
+
+The same ``calibra.duckdb`` file serves the CLI, notebooks and the duckdb shell. Views are jinja2
+templates over the landed files; the database is built under a temporary name and renamed.
+"""
+
+import os
+from pathlib import Path
+
+import duckdb
+import jinja2
+import pyarrow as pa
+
+from calibra.engine import workspace as ws
+from calibra.engine.macros import Macro
+from calibra.resources import data_dir
+
+# Views over the landing, in dependency order (DuckDB binds a view when it is created).
+LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings")
+# Views over the materialised tables, created once they exist.
+METRIC_VIEWS = ("episode_metrics", "dataset_metrics", "outliers", "flags")
+
+
+def _ident(name: str) -> str:
+    return '"' + str(name).replace('"', '""') + '"'
+
+
+def _literal(text) -> str:
+    return "'" + str(text).replace("'", "''") + "'"
+
+
+def _sql_list(items) -> str:
+    return "[" + ", ".join(_literal(i) for i in items) + "]"
+
+
+def _path_literal(folder, name: str) -> str:
+    return _literal(Path(folder) / name)
+
+
+_env = jinja2.Environment(
+    loader=jinja2.FileSystemLoader(str(data_dir("sql"))),
+    undefined=jinja2.StrictUndefined,
+    keep_trailing_newline=True,
+)
+_env.filters.update(ident=_ident, sql_list=_sql_list, path_literal=_path_literal)
+
+
+def render(name: str, **context) -> str:
+    """The SQL of ``sql/<name>.sql`` rendered with ``context``."""
+    return _env.get_template(f"{name}.sql").render(**context)
+
+
+def view_context(folder: Path, info: dict) -> dict:
+    return {
+        "folder": folder,
+        "files": info["steps"]["files"],
+        "columns": info["steps"]["columns"],
+        "extra_columns": info["steps"]["extra_columns"],
+        "period": 1.0 / float(info["fps"]),
+    }
+
+
+def macro_rows(macros: dict[str, Macro]) -> pa.Table:
+    ms = list(macros.values())
+    return pa.table({
+        "name": [m.name for m in ms],
+        "version": pa.array([m.version for m in ms], pa.int32()),
+        "analyzer": [m.analyzer for m in ms],
+        "unit": [m.unit for m in ms],
+        "better": [m.better for m in ms],
+        "needs": [f"{m.view}({', '.join(m.args)})" for m in ms],
+        "description": [m.description for m in ms],
+        "citation": [m.citation for m in ms],
+        "negligible": pa.array([m.negligible for m in ms], pa.float64()),
+    })
+
+
+def define_landing(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, macros: dict[str, Macro]) -> None:
+    """Create the landing views, load every macro and the metrics_catalog table."""
+    context = view_context(folder, info)
+    for view in LANDING_VIEWS:
+        con.execute(render(view, **context))
+    for macro in macros.values():
+        con.execute(macro.body)
+    con.register("macro_rows", macro_rows(macros))
+    con.execute(render("metrics_catalog"))
+    con.unregister("macro_rows")
+
+
+def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path) -> None:
+    for view in METRIC_VIEWS:
+        con.execute(render(view, folder=folder))
+
+
+def build_temporary(folder: Path) -> tuple[duckdb.DuckDBPyConnection, Path]:
+    """A connection to a new database under a temporary name beside ``calibra.duckdb``."""
+    tmp = ws.temp_path_beside(folder / ws.CATALOG_DB)
+    return duckdb.connect(str(tmp)), tmp
+
+
+def publish(con: duckdb.DuckDBPyConnection, tmp: Path, folder: Path) -> None:
+    """Close the temporary database and move it into place as ``calibra.duckdb``."""
+    con.close()
+    os.replace(tmp, folder / ws.CATALOG_DB)
+    Path(str(tmp) + ".wal").unlink(missing_ok=True)
+
+
+def connect(folder: Path, read_only: bool = False) -> duckdb.DuckDBPyConnection:
+    return duckdb.connect(str(folder / ws.CATALOG_DB), read_only=read_only)

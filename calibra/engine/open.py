@@ -1,0 +1,65 @@
+"""Open a dataset's catalog: land or reuse it, bring the metrics up to date, connect."""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import duckdb
+
+from calibra.engine import catalog, landing, macros
+from calibra.engine import workspace as ws
+from calibra.engine.materialise import Materialisation, materialise
+
+
+@dataclass
+class Catalog:
+    """A landed dataset: its folder, dataset.json, a DuckDB connection with every view defined."""
+
+    folder: Path
+    info: dict
+    con: duckdb.DuckDBPyConnection
+    reused_landing: bool
+    materialisation: Materialisation = field(default_factory=Materialisation)
+
+    def close(self) -> None:
+        self.con.close()
+
+
+def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
+    return (
+        info.get("macro_versions") == {m.name: m.version for m in registry.values()}
+        and all((folder / name).exists() for name in
+                (ws.CATALOG_DB, ws.EPISODE_METRICS_PARQUET, ws.DATASET_METRICS_PARQUET))
+    )
+
+
+def open_catalog(source: str, workspace=None, action_key=None, state_key=None, on_step=None,
+                 macro_dir: Path | None = None) -> Catalog:
+    """Land (or reuse) ``source``, materialise what changed, and return its catalog.
+
+    Args:
+        source: a local dataset folder or a Hub ID.
+        workspace: overrides $CALIBRA_HOME.
+        action_key, state_key: the source columns to use as ``action`` and ``state``.
+        on_step: called with a short description of each long step, for progress display.
+        macro_dir: a macros/ folder to use instead of the shipped one.
+    """
+    landed = landing.land(source, workspace, action_key, state_key, on_step)
+    registry = macros.scan(macro_dir)
+    folder, info = landed.folder, landed.info
+    if landed.reused and _up_to_date(folder, info, registry):
+        report = Materialisation(reused_columns=list(registry), reused_episodes=info["n_episodes"])
+        return Catalog(folder, info, catalog.connect(folder, read_only=True), True, report)
+
+    con, tmp = catalog.build_temporary(folder)
+    try:
+        catalog.define_landing(con, folder, info, registry)
+        report = materialise(con, folder, registry, on_step)
+        catalog.define_metric_views(con, folder)
+        catalog.publish(con, tmp, folder)
+    except BaseException:
+        con.close()
+        tmp.unlink(missing_ok=True)
+        raise
+    info["macro_versions"] = {m.name: m.version for m in registry.values()}
+    ws.write_json(folder / ws.DATASET_JSON, info)
+    return Catalog(folder, info, catalog.connect(folder, read_only=True), landed.reused, report)

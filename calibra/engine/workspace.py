@@ -1,0 +1,87 @@
+"""The workspace layout (DESIGN.md) and writes that never leave a half-written file behind."""
+
+import hashlib
+import json
+import os
+import re
+import tempfile
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+HOME_ENV = "CALIBRA_HOME"
+DEFAULT_HOME = "~/.cache/calibra"
+DATASETS_DIR = "datasets"
+DATASET_JSON = "dataset.json"
+EPISODES_PARQUET = "episodes.parquet"
+FINDINGS_PARQUET = "findings.parquet"
+EPISODE_METRICS_PARQUET = "episode_metrics.parquet"
+DATASET_METRICS_PARQUET = "dataset_metrics.parquet"
+CATALOG_DB = "calibra.duckdb"
+STEPS_DIR = "steps"
+DEMO_DIR = "demo"
+
+
+def home(workspace: str | Path | None = None) -> Path:
+    """The workspace root: ``workspace``, else $CALIBRA_HOME, else ~/.cache/calibra."""
+    root = Path(workspace or os.environ.get(HOME_ENV) or DEFAULT_HOME).expanduser()
+    return root
+
+
+def dataset_folder(root: Path, identity: str, display_name: str) -> Path:
+    """``datasets/<name>-<fingerprint8>``: one folder per source location."""
+    name = re.sub(r"[^A-Za-z0-9_.-]+", "_", display_name).strip("_") or "dataset"
+    digest = hashlib.sha256(identity.encode()).hexdigest()[:8]
+    return root / DATASETS_DIR / f"{name}-{digest}"
+
+
+def landed_folders(root: Path) -> list[Path]:
+    """Every dataset folder whose landing finished (its dataset.json exists)."""
+    base = root / DATASETS_DIR
+    if not base.is_dir():
+        return []
+    return sorted(p for p in base.iterdir() if (p / DATASET_JSON).is_file() and (p / CATALOG_DB).is_file())
+
+
+def _temp_beside(path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def write_json(path: Path, data) -> None:
+    tmp = _temp_beside(path)
+    try:
+        tmp.write_text(json.dumps(data, indent=2, default=str))
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_parquet(path: Path, table: pa.Table, metadata: dict | None = None) -> None:
+    if metadata:
+        existing = table.schema.metadata or {}
+        table = table.replace_schema_metadata({**existing, **{k.encode(): json.dumps(v).encode()
+                                                              for k, v in metadata.items()}})
+    tmp = _temp_beside(path)
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def read_parquet_metadata(path: Path, key: str):
+    """A JSON value stored by :func:`write_parquet` in a file's key-value metadata."""
+    meta = pq.read_schema(path).metadata or {}
+    raw = meta.get(key.encode())
+    return json.loads(raw) if raw is not None else None
+
+
+def temp_path_beside(path: Path) -> Path:
+    """A fresh temporary name in ``path``'s folder, for a writer that must rename at the end."""
+    tmp = _temp_beside(path)
+    tmp.unlink()
+    return tmp
