@@ -8,11 +8,11 @@ def open(source, **options):  # noqa: A001 - the public name the design asks for
 
     Args:
         source: a local dataset folder or a Hugging Face Hub ID (``lerobot/pusht``).
-        **options: ``workspace``, ``action_key``, ``state_key``, ``progress``.
+        **options: ``workspace``, ``action_key``, ``state_key``, ``on_step``.
 
     Returns:
-        A :class:`calibra.engine.dataset.Dataset`.
+        A :class:`calibra.dataset.Dataset`.
     """
-    from calibra.engine.dataset import open_dataset
+    from calibra.dataset import open_dataset
 
     return open_dataset(source, **options)

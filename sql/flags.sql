@@ -1,12 +1,31 @@
--- flags: what is wrong, in one table: landing findings plus episodes that stand out in a metric
--- in the direction the metric calls worse (outliers in the better direction are not flagged).
+-- flags: what is wrong, in one table. Three sources: landing findings (files, totals, lengths),
+-- the dataset clock (timing view), and episodes that stand out in a metric in the direction the
+-- metric calls worse (an outlier in the better direction is not a flag).
 CREATE OR REPLACE VIEW flags AS
-SELECT scope, episode_index, "check" AS metric, NULL::DOUBLE AS value, NULL::DOUBLE AS threshold,
-       severity, message
+SELECT 'landing' AS source, scope, episode_index, "check" AS metric, NULL::DOUBLE AS value,
+       NULL::DOUBLE AS threshold, severity, message
 FROM findings
 UNION ALL
-SELECT 'episode' AS scope, episode_index, metric, value, 3.5 AS threshold, 'warning' AS severity,
+SELECT 'timing', 'dataset', NULL, 'fps_mismatch', measured_fps, declared_fps, 'warning',
+       printf('the clock runs at %.2f Hz (median frame interval %.4f s) but the dataset declares %g fps',
+              measured_fps, median_dt_s, declared_fps)
+FROM timing
+WHERE abs(measured_fps / declared_fps - 1) > 0.05  -- 5%: beyond any recorder's rounding
+UNION ALL
+SELECT 'timing', 'dataset', NULL, 'synthetic_timestamps', max_grid_offset_s, NULL, 'info',
+       'timestamps are exactly frame_index / fps (as LeRobot''s recorder writes them): jitter_cv and '
+       || 'dropout_rate read zero by construction and say nothing about the real clock'
+FROM timing
+WHERE on_grid
+UNION ALL
+SELECT 'timing', 'dataset', NULL, 'non_increasing_timestamps', non_increasing_steps, 0, 'critical',
+       printf('%d frames have a timestamp not after the previous frame''s (episodes %s)',
+              non_increasing_steps, array_to_string(non_increasing_episodes[1:10], ', '))
+FROM timing
+WHERE non_increasing_steps > 0
+UNION ALL
+SELECT 'outlier', 'episode', episode_index, metric, value, 3.5, 'warning',
        printf('%s = %.4g is %s (modified z %.1f, dataset median %.4g)',
-              metric, value, direction, modified_z, median) AS message
+              metric, value, direction, modified_z, median)
 FROM outliers
 WHERE is_worse;

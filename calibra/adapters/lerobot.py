@@ -117,11 +117,11 @@ def _scan_data_files(root: Path, action_key: str | None, findings: list[Finding]
                                         f"{rel} cannot be read as Parquet ({exc}); its episodes are missing",
                                         scope="file", file=rel))
             else:
-                strays.setdefault((str(Path(rel).parent), "is not Parquet"), []).append(p.name)
+                strays.setdefault((str(Path(rel).parent), "not Parquet"), []).append(p.name)
             continue
         names = set(schema.names)
         if "episode_index" not in names or (action_key and action_key not in names):
-            strays.setdefault((str(Path(rel).parent), "has another schema"), []).append(p.name)
+            strays.setdefault((str(Path(rel).parent), "with another schema"), []).append(p.name)
             continue
         if p.suffix != ".parquet":
             findings.append(Finding("file_name", WARNING, f"{rel} holds frames but has no .parquet extension",
@@ -130,9 +130,9 @@ def _scan_data_files(root: Path, action_key: str | None, findings: list[Finding]
         schemas[p] = schema
     for (folder, why), names in sorted(strays.items()):
         shown = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
-        severity = INFO if why == "is not Parquet" else WARNING
+        severity = INFO if why == "not Parquet" else WARNING
         findings.append(Finding("stray_file", severity,
-                                f"{len(names)} file(s) in {folder}/ {why} and were ignored: {shown}",
+                                f"{folder}/: {len(names)} file(s) {why}, ignored ({shown})",
                                 scope="file", file=f"{folder}/{names[0]}"))
     return good, schemas
 

@@ -4,6 +4,7 @@ The same ``calibra.duckdb`` file serves the CLI, notebooks and the duckdb shell.
 templates over the landed files; the database is built under a temporary name and renamed.
 """
 
+import hashlib
 import os
 from pathlib import Path
 
@@ -16,7 +17,7 @@ from calibra.engine.macros import Macro
 from calibra.resources import data_dir
 
 # Views over the landing, in dependency order (DuckDB binds a view when it is created).
-LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings")
+LANDING_VIEWS = ("steps", "step_intervals", "timing", "episodes", "findings")
 # Views over the materialised tables, created once they exist.
 METRIC_VIEWS = ("episode_metrics", "dataset_metrics", "outliers", "flags")
 
@@ -58,6 +59,16 @@ def view_context(folder: Path, info: dict) -> dict:
         "extra_columns": info["steps"]["extra_columns"],
         "period": 1.0 / float(info["fps"]),
     }
+
+
+def signature(macros: dict[str, Macro]) -> str:
+    """Changes whenever a view template or a macro body changes: the database must be rebuilt."""
+    h = hashlib.sha256()
+    for path in sorted(data_dir("sql").rglob("*.sql")):
+        h.update(path.read_bytes())
+    for m in macros.values():
+        h.update(f"{m.name}:{m.version}:{m.body}".encode())
+    return h.hexdigest()[:16]
 
 
 def macro_rows(macros: dict[str, Macro]) -> pa.Table:

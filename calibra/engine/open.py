@@ -26,7 +26,7 @@ class Catalog:
 
 def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
     return (
-        info.get("macro_versions") == {m.name: m.version for m in registry.values()}
+        info.get("catalog_signature") == catalog.signature(registry)
         and all((folder / name).exists() for name in
                 (ws.CATALOG_DB, ws.EPISODE_METRICS_PARQUET, ws.DATASET_METRICS_PARQUET))
     )
@@ -61,5 +61,6 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         tmp.unlink(missing_ok=True)
         raise
     info["macro_versions"] = {m.name: m.version for m in registry.values()}
+    info["catalog_signature"] = catalog.signature(registry)
     ws.write_json(folder / ws.DATASET_JSON, info)
     return Catalog(folder, info, catalog.connect(folder, read_only=True), landed.reused, report)

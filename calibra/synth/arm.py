@@ -99,10 +99,11 @@ def _plant(rng: np.random.Generator, ep: Episode, kind: str, fps: float, source:
         ep.state[start:, joint] = ep.state[start, joint]
         ep.detail[kind] = {"joint": joint, "from_frame": start}
     elif kind == "timestamp_jitter":
-        jitter = rng.normal(0.0, 0.35 / fps, size=n)
+        # A tenth of a period: clearly uneven, yet no frame lands before its predecessor.
+        jitter = rng.normal(0.0, 0.1 / fps, size=n)
         jitter[0] = 0.0
         ep.timestamp = np.maximum.accumulate(ep.timestamp + jitter)
-        ep.detail[kind] = {"std_s": 0.35 / fps}
+        ep.detail[kind] = {"std_s": 0.1 / fps}
     elif kind == "near_duplicate" and source is not None:
         ep.timestamp = source.timestamp.copy()
         ep.action = (source.action + rng.normal(0, 1e-4, source.action.shape)).astype(np.float32)

@@ -1,0 +1,50 @@
+"""The calibra command: every command composed into one typer app."""
+
+import sys
+from typing import Annotated
+
+import typer
+
+from calibra import __version__
+from calibra.cli import audit, demo, land, query
+
+app = typer.Typer(
+    name="calibra",
+    help="Dataset observability and coreset selection for robot imitation learning. "
+         "`calibra DATASET` runs `calibra audit DATASET`.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+app.command(name="audit")(audit.audit)
+app.command(name="query")(query.query)
+app.command(name="demo")(demo.demo)
+app.command(name="land")(land.land)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"calibra {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+) -> None:
+    """Calibra: find what is wrong with robot demonstration data, before training on it."""
+
+
+def _with_default_command(argv: list[str]) -> list[str]:
+    # `calibra DATASET [options]` is `calibra audit DATASET [options]`.
+    commands = {c.name for c in app.registered_commands}
+    if argv and not argv[0].startswith("-") and argv[0] not in commands:
+        return ["audit", *argv]
+    return argv
+
+
+def run() -> None:
+    """The console-script entry point."""
+    app(args=_with_default_command(sys.argv[1:]), prog_name="calibra")

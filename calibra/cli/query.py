@@ -1,0 +1,104 @@
+"""calibra query DATASET SQL: ad-hoc SQL over the views."""
+
+import csv
+import io
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import typer
+from rich.table import Table
+
+from calibra.cli import common
+from calibra.dataset import open_dataset
+from calibra.engine import workspace as ws
+from calibra.reports.query import run_sql, run_sql_all
+
+FORMATS = ("table", "csv", "json", "parquet")
+
+
+def _cell(value) -> str:
+    return "NULL" if value is None else str(value)
+
+
+def _write(table: pa.Table, fmt: str, out: Path | None) -> None:
+    if fmt == "parquet":
+        if out is None:
+            raise typer.BadParameter("parquet output needs --out FILE", param_hint="--format")
+        ws.write_parquet(out, table)
+        return
+    if fmt == "json":
+        text = common.to_json(table.to_pylist()) + "\n"
+    elif fmt == "csv":
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(table.column_names)
+        for row in table.to_pylist():
+            writer.writerow(["" if v is None else v for v in row.values()])
+        text = buf.getvalue()
+    else:
+        grid = Table(*table.column_names, show_lines=False)
+        for row in table.to_pylist():
+            grid.add_row(*(_cell(v) for v in row.values()))
+        if out is None:
+            common.out.print(grid)
+            common.err.print(f"[dim]{table.num_rows} row(s)[/]")
+            return
+        buf = io.StringIO()
+        from rich.console import Console
+
+        Console(file=buf, width=200).print(grid)
+        text = buf.getvalue()
+    if out is None:
+        sys.stdout.write(text)
+    else:
+        tmp = ws.temp_path_beside(out)
+        tmp.write_text(text)
+        tmp.replace(out)
+
+
+@common.handle_errors
+def query(
+    dataset: Annotated[str | None, typer.Argument(help="A dataset (folder or Hub ID); with --all, the SQL.")] = None,
+    sql: Annotated[str | None, typer.Argument(help="The SQL; '-' reads it from stdin.")] = None,
+    all_datasets: Annotated[bool, typer.Option("--all", help="Run over every landed dataset.")] = False,
+    fmt: Annotated[str, typer.Option("--format", "-f", help="table, csv, json or parquet.")] = "table",
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Write to FILE instead of stdout.")] = None,
+    param: Annotated[list[str] | None, typer.Option(
+        "--param", "-p", help="Bind $name: -p name=value (repeatable).")] = None,
+    workspace: common.Workspace = None,
+    action_key: common.ActionKey = None,
+    state_key: common.StateKey = None,
+) -> None:
+    """Run SQL over a dataset's views: steps, episodes, episode_metrics, dataset_metrics,
+    flags, outliers, findings, timing, metrics_catalog.
+
+    Example: calibra query ./my_dataset "SELECT episode_index, jitter_cv FROM episode_metrics
+    ORDER BY 2 DESC LIMIT 5" --format json
+    """
+    if fmt not in FORMATS:
+        raise typer.BadParameter(f"'{fmt}' is not one of {', '.join(FORMATS)}", param_hint="--format")
+    if all_datasets:
+        sql, dataset = sql or dataset, None
+    if sql is None:
+        raise typer.BadParameter("give the dataset and the SQL (or --all and the SQL)", param_hint="SQL")
+    if sql == "-":
+        sql = sys.stdin.read()
+    params = {}
+    for item in param or []:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise typer.BadParameter(f"'{item}' is not name=value", param_hint="--param")
+        params[name] = value
+    if all_datasets:
+        table = run_sql_all(workspace, sql, params)
+    else:
+        with common.progress() as step:
+            ds = open_dataset(dataset, workspace, action_key, state_key, on_step=step)
+        try:
+            table = run_sql(ds.con, sql, params)
+        finally:
+            ds.close()
+    _write(table, fmt, out)

@@ -1,0 +1,100 @@
+"""Rich renderings shared by commands that print the audit (audit, demo)."""
+
+from rich.panel import Panel
+from rich.table import Table
+from rich.text import Text
+
+SEVERITY_STYLE = {"critical": "bold red", "warning": "yellow", "info": "cyan"}
+
+
+def fmt(value, digits: int = 4) -> str:
+    if value is None:
+        return "—"
+    if isinstance(value, float):
+        if value == 0:
+            return "0"
+        return f"{value:.{digits}g}"
+    return str(value)
+
+
+def summary_panel(d: dict) -> Panel:
+    lines = [
+        f"[bold]{d['name']}[/]  ({d['format']} {d['format_version']}, robot {d.get('robot') or 'unknown'})",
+        f"source     {d['source']}",
+        f"episodes   {d['n_episodes']:,}    frames {d['n_frames']:,}    fps {fmt(d['fps'])}",
+        f"action     '{d['action_key']}' ({d['action_dim']}-D)    "
+        f"state '{d['state_key'] or 'none'}' ({d['state_dim'] or 0}-D)",
+    ]
+    images = d.get("image_columns") or []
+    lines.append(f"images     {', '.join(images) + ' — present, never read' if images else 'none'}")
+    for note in d.get("key_notes") or []:
+        lines.append(f"[dim]note       {note}[/]")
+    return Panel("\n".join(lines), title="Calibra audit", title_align="left", expand=False)
+
+
+def findings_table(findings: list[dict]) -> Table | None:
+    if not findings:
+        return None
+    t = Table(title="Findings", title_justify="left", show_lines=False)
+    t.add_column("severity")
+    t.add_column("check")
+    t.add_column("what", overflow="fold")
+    for f in findings:
+        style = SEVERITY_STYLE.get(f["severity"], "")
+        where = f" (episode {f['episode_index']})" if f.get("episode_index") is not None else ""
+        t.add_row(Text(f["severity"], style=style), f["check"], f["message"] + where)
+    return t
+
+
+def metrics_table(metrics: list[dict]) -> Table:
+    t = Table(title="Metrics (dataset mean over episodes, 95% bootstrap interval)", title_justify="left")
+    t.add_column("analyzer", no_wrap=True)
+    t.add_column("metric", no_wrap=True)
+    t.add_column("mean", justify="right", no_wrap=True)
+    t.add_column("95% interval", justify="right", no_wrap=True)
+    t.add_column("episodes", justify="right")
+    t.add_column("better")
+    t.add_column("v", justify="right")
+    for m in metrics:
+        t.add_row(m["analyzer"], m["metric"], fmt(m["mean"]),
+                  f"[{fmt(m['ci_low'])}, {fmt(m['ci_high'])}]", str(m["n_episodes"]),
+                  m["better"], str(m["version"]))
+    return t
+
+
+def outliers_table(outliers: list[dict], n_flagged: int) -> Table | None:
+    if not outliers:
+        return None
+    t = Table(title=f"Episodes that stand out (modified z > 3.5; {n_flagged} in a worse direction)",
+              title_justify="left")
+    for col in ("episode", "metric", "value", "dataset median", "modified z", ""):
+        t.add_column(col, justify="right" if col not in ("metric", "") else "left")
+    for o in outliers:
+        mark = Text("worse", style="yellow") if o["is_worse"] else Text("unusual", style="dim")
+        t.add_row(str(o["episode_index"]), o["metric"], fmt(o["value"]), fmt(o["median"]),
+                  f"{o['modified_z']:+.1f}", mark)
+    return t
+
+
+def materialisation_line(m: dict, landing_reused: bool | None = None) -> str:
+    reused = len(m["reused_columns"])
+    total = reused + len(m["recomputed_columns"])
+    parts = [f"metric columns reused {reused}/{total}"]
+    if m["recomputed_columns"]:
+        parts.append(f"recomputed {', '.join(m['recomputed_columns'])}")
+    parts.append(f"episodes computed {m['computed_episodes']}, reused {m['reused_episodes']}")
+    if m.get("dropped_episodes"):
+        parts.append(f"dropped {m['dropped_episodes']}")
+    return "; ".join(parts)
+
+
+def print_audit(console, report: dict) -> None:
+    console.print(summary_panel(report["dataset"]))
+    for table in (findings_table(report["findings"]), metrics_table(report["metrics"]),
+                  outliers_table(report["outliers"], report["n_flagged_outliers"])):
+        if table is not None:
+            console.print(table)
+    line = materialisation_line(report["materialisation"])
+    elapsed = report.get("elapsed_s")
+    console.print(f"[dim]{line}" + (f"; {elapsed:.2f} s" if elapsed is not None else "") +
+                  f"\nworkspace {report['dataset']['workspace']}[/]")

@@ -1,0 +1,79 @@
+"""The Python face: ``calibra.open(source)`` returns a Dataset, the handle notebooks use.
+
+It is the same engine the CLI uses: every method here is what a command calls and renders.
+"""
+
+from pathlib import Path
+
+import duckdb
+import polars as pl
+
+from calibra.engine.open import Catalog, open_catalog
+from calibra.reports import audit as audit_report
+from calibra.reports.query import run_sql
+
+
+class Dataset:
+    """A landed dataset with its views and metrics, queried through DuckDB."""
+
+    def __init__(self, cat: Catalog):
+        self._cat = cat
+
+    @property
+    def workspace(self) -> Path:
+        """The dataset's workspace folder (holds calibra.duckdb, episode_metrics.parquet, …)."""
+        return self._cat.folder
+
+    @property
+    def info(self) -> dict:
+        """dataset.json: source, format, fps, features, keys, dimensions."""
+        return self._cat.info
+
+    @property
+    def con(self) -> duckdb.DuckDBPyConnection:
+        return self._cat.con
+
+    def sql(self, query: str, params: dict | None = None) -> pl.DataFrame:
+        """Run SQL over the views (steps, episodes, episode_metrics, …) and return a DataFrame."""
+        return pl.from_arrow(run_sql(self._cat.con, query, params))
+
+    @property
+    def steps(self) -> duckdb.DuckDBPyRelation:
+        """The steps view, lazily: nothing is read until you fetch from it."""
+        return self._cat.con.table("steps")
+
+    @property
+    def episodes(self) -> duckdb.DuckDBPyRelation:
+        return self._cat.con.table("episodes")
+
+    @property
+    def metrics(self) -> duckdb.DuckDBPyRelation:
+        """episode_metrics, lazily."""
+        return self._cat.con.table("episode_metrics")
+
+    @property
+    def materialisation(self) -> dict:
+        """What the last open computed and what it reused."""
+        return self._cat.materialisation.as_dict()
+
+    def audit(self, outlier_limit: int = audit_report.OUTLIER_LIMIT) -> dict:
+        """The audit report as plain data (``calibra audit --json`` prints exactly this)."""
+        return audit_report.audit(self._cat, outlier_limit)
+
+    def close(self) -> None:
+        self._cat.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __repr__(self) -> str:
+        i = self.info
+        return f"<calibra.Dataset {self.workspace.name}: {i['n_episodes']} episodes, {i['n_frames']} frames>"
+
+
+def open_dataset(source, workspace=None, action_key=None, state_key=None, on_step=None) -> Dataset:
+    """Land (or reuse) ``source`` and return its :class:`Dataset`."""
+    return Dataset(open_catalog(str(source), workspace, action_key, state_key, on_step))

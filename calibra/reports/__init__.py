@@ -1,0 +1,1 @@
+"""Reports: each one a query over the catalog's views, returning plain data the CLI renders."""

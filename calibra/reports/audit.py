@@ -1,0 +1,70 @@
+"""The audit report: dataset summary, clock behaviour, metric means with intervals, findings and
+the episodes that stand out. Every part is a query over the catalog."""
+
+import math
+
+from calibra.engine import catalog
+from calibra.engine.open import Catalog
+from calibra.reports.query import run_sql
+
+OUTLIER_LIMIT = 25
+
+
+def _rows(cat: Catalog, report_sql: str, **params) -> list[dict]:
+    return run_sql(cat.con, catalog.render(f"reports/{report_sql}"), params).to_pylist()
+
+
+def _clean(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def summary(cat: Catalog) -> dict:
+    info = cat.info
+    return {
+        "name": cat.folder.name,
+        "source": info["source"],
+        "workspace": str(cat.folder),
+        "format": info["format"],
+        "format_version": info["format_version"],
+        "revision": info.get("revision"),
+        "robot": info.get("robot"),
+        "fps": info["fps"],
+        "n_episodes": info["n_episodes"],
+        "n_frames": info["n_frames"],
+        "action_key": info["action_key"],
+        "state_key": info["state_key"],
+        "action_dim": info.get("action_dim"),
+        "state_dim": info.get("state_dim"),
+        "key_notes": info.get("key_notes", []),
+        "image_columns": info.get("image_columns", []),
+        "image_bytes_read": 0,  # image columns are never part of a metric query (see tests)
+        "declared": info.get("declared", {}),
+    }
+
+
+def audit(cat: Catalog, outlier_limit: int = OUTLIER_LIMIT) -> dict:
+    """The full audit of a dataset as plain data (what ``calibra audit --json`` prints).
+
+    Args:
+        cat: an open catalog (``calibra.engine.open.open_catalog``).
+        outlier_limit: how many outlier rows to return at most.
+
+    Returns:
+        A dict with ``dataset``, ``timing``, ``metrics``, ``findings``, ``outliers``,
+        ``materialisation``.
+    """
+    timing = run_sql(cat.con, "SELECT * FROM timing").to_pylist()[0]
+    metrics = _rows(cat, "audit_metrics")
+    outliers = _rows(cat, "audit_outliers", limit=outlier_limit)
+    n_outliers = run_sql(cat.con, "SELECT count(*) AS n FROM outliers WHERE is_worse").to_pylist()[0]["n"]
+    return {
+        "dataset": summary(cat),
+        "timing": {k: _clean(v) for k, v in timing.items()},
+        "metrics": [{k: _clean(v) for k, v in m.items()} for m in metrics],
+        "findings": _rows(cat, "audit_findings"),
+        "outliers": [{k: _clean(v) for k, v in o.items()} for o in outliers],
+        "n_flagged_outliers": n_outliers,
+        "materialisation": cat.materialisation.as_dict(),
+    }

@@ -1,0 +1,27 @@
+"""How many of a generated dataset's planted defects the flags name (the demo's scorecard)."""
+
+import json
+from pathlib import Path
+
+import pyarrow as pa
+
+from calibra.engine import catalog
+from calibra.reports.query import run_sql
+
+MANIFEST = "calibra_defects.json"
+
+
+def planted_recall(con, dataset_root: Path) -> list[dict]:
+    """One row per defect kind: planted episodes, flagged episodes, the metrics that flagged them."""
+    path = Path(dataset_root) / MANIFEST
+    if not path.exists():
+        return []
+    manifest = json.loads(path.read_text())
+    rows = [(int(ep), kind) for ep, entry in manifest.items() for kind in entry["defects"]]
+    planted = pa.table({"episode_index": pa.array([r[0] for r in rows], pa.int64()),
+                        "kind": pa.array([r[1] for r in rows], pa.string())})
+    con.register("planted", planted)
+    try:
+        return run_sql(con, catalog.render("reports/planted_defects")).to_pylist()
+    finally:
+        con.unregister("planted")
