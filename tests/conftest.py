@@ -1,0 +1,63 @@
+"""Shared fixtures: a private workspace per test, generated datasets, and the real data folder.
+
+Real-data tests read ../shared/data (see its README) and skip, saying why, when it is absent.
+"""
+
+import os
+from pathlib import Path
+
+import pytest
+
+from calibra.synth import simulate_dataset, write_lerobot_v21
+
+SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+NO_SHARED_DATA = f"real datasets not found at {SHARED_DATA} (the shared/ folder beside the repository)"
+
+# Named dummy shapes for generated datasets.
+DUMMY_EPISODES = 12
+DUMMY_FRAMES = 80
+DUMMY_DIM = 7
+DUMMY_FPS = 50.0
+
+
+@pytest.fixture(autouse=True)
+def _private_workspace(tmp_path, monkeypatch):
+    """Every test lands into its own workspace and never sees the network or a real Hub cache."""
+    monkeypatch.setenv("CALIBRA_HOME", str(tmp_path / "calibra_home"))
+    monkeypatch.setenv("HF_HUB_OFFLINE", "1")
+    monkeypatch.setenv("HF_HUB_CACHE", str(tmp_path / "hf_cache"))
+    monkeypatch.delenv("CALIBRA_DEBUG", raising=False)
+    yield
+
+
+@pytest.fixture
+def home(tmp_path) -> Path:
+    return Path(os.environ["CALIBRA_HOME"])
+
+
+@pytest.fixture
+def make_dataset(tmp_path):
+    """Factory: write a generated LeRobot v2.1 dataset and return its folder."""
+    counter = iter(range(1000))
+
+    def factory(n_episodes=DUMMY_EPISODES, n_frames=DUMMY_FRAMES, dim=DUMMY_DIM, fps=DUMMY_FPS, seed=0,
+                defects=None, image_bytes=0, name=None):
+        episodes = simulate_dataset(n_episodes, n_frames, dim, fps, seed, defects=defects)
+        root = tmp_path / (name or f"dataset_{next(counter)}")
+        return write_lerobot_v21(episodes, root, fps=fps, image_bytes=image_bytes, seed=seed)
+
+    return factory
+
+
+def shared_datasets(prefix: str) -> list[Path]:
+    if not SHARED_DATA.is_dir():
+        return []
+    return sorted(p for p in SHARED_DATA.iterdir() if p.is_dir() and p.name.startswith(prefix))
+
+
+def real_dataset_params(prefix: str):
+    """pytest params over real datasets, or one param that skips with the reason."""
+    found = shared_datasets(prefix)
+    if not found:
+        return [pytest.param(None, marks=pytest.mark.skip(reason=NO_SHARED_DATA))]
+    return [pytest.param(p, id=p.name) for p in found]

@@ -1,0 +1,85 @@
+"""The macro registry (scanning, headers, versions) and the shipped metrics against numpy on
+generated data. Real-data equality is in tests/integration/test_real_lerobot.py."""
+
+import json
+import math
+import shutil
+
+import pytest
+
+import calibra
+from calibra.engine import macros
+from calibra.errors import CalibraError
+from calibra.resources import data_dir
+from tests import reference
+
+SHIPPED = ("n_frames", "jitter_cv", "dropout_rate")
+
+
+def test_registry_is_built_by_scanning_and_documents_every_macro():
+    registry = macros.scan()
+    assert set(SHIPPED) <= set(registry)
+    for m in registry.values():
+        assert m.path.parent.name == m.analyzer
+        assert m.path.stem.startswith(m.name)
+        assert m.description and m.citation and m.unit
+        assert m.better in ("lower", "higher", "none")
+        assert f"MACRO {m.name}(" in m.body
+
+
+def test_highest_version_wins(tmp_path):
+    root = tmp_path / "macros"
+    shutil.copytree(data_dir("macros"), root)
+    v1 = (root / "temporal" / "jitter_cv.sql").read_text()
+    (root / "temporal" / "jitter_cv_v2.sql").write_text(v1.replace("-- version: 1", "-- version: 2"))
+    assert macros.scan(root)["jitter_cv"].version == 2
+    assert macros.scan(root)["jitter_cv"].path.name == "jitter_cv_v2.sql"
+
+
+@pytest.mark.parametrize("broken, message", [
+    ("-- name: x\nSELECT 1;", "lacks"),
+    ("-- name: x\n-- version: 1\n-- analyzer: temporal\n-- grain: episode\n-- unit: s\n-- better: lower\n"
+     "-- needs: not a view\n-- description: d\nCREATE MACRO x(a) AS a;", "needs"),
+    ("-- name: x\n-- version: 1\n-- analyzer: integrity\n-- grain: episode\n-- unit: s\n-- better: lower\n"
+     "-- needs: steps(a)\n-- description: d\nCREATE MACRO x(a) AS a;", "analyzer"),
+])
+def test_bad_headers_are_refused_with_the_file_named(tmp_path, broken, message):
+    (tmp_path / "temporal").mkdir()
+    path = tmp_path / "temporal" / "x.sql"
+    path.write_text(broken)
+    with pytest.raises(CalibraError, match=message) as info:
+        macros.scan(tmp_path)
+    assert str(path) in str(info.value)
+
+
+def test_metrics_equal_numpy_on_generated_data(make_dataset):
+    root = make_dataset(n_episodes=10, seed=3)
+    with calibra.open(root) as ds:
+        rows = {r["episode_index"]: r for r in ds.sql("SELECT * FROM episode_metrics").to_dicts()}
+        files = [p for p in (root / "data").rglob("*.parquet")]
+        expected = reference.frames_by_episode(files, ds.info["fps"])
+    assert set(rows) == set(expected)
+    for ep, e in expected.items():
+        assert rows[ep]["n_frames"] == e["timestamp"].size
+        assert math.isclose(rows[ep]["jitter_cv"], reference.jitter_cv(e["timestamp"]), rel_tol=1e-6)
+        assert math.isclose(rows[ep]["dropout_rate"], reference.dropout_rate(e["timestamp"], 50.0),
+                            rel_tol=1e-9, abs_tol=1e-12)
+
+
+def _planted(root, kind):
+    manifest = json.loads((root / "calibra_defects.json").read_text())
+    return {int(ep) for ep, entry in manifest.items() if kind in entry["defects"]}
+
+
+@pytest.mark.parametrize("kind, metric", [("dropped_frames", "dropout_rate"), ("timestamp_jitter", "jitter_cv")])
+def test_planted_defects_move_their_metric_on_their_episodes_only(make_dataset, kind, metric):
+    root = make_dataset(n_episodes=20, defects={kind: 0.25}, seed=1)
+    planted = _planted(root, kind)
+    with calibra.open(root) as ds:
+        values = dict(ds.sql(f"SELECT episode_index, {metric} FROM episode_metrics").rows())
+        flagged = {r[0] for r in ds.sql("SELECT episode_index FROM flags WHERE metric = $m",
+                                        {"m": metric}).rows()}
+    clean = [v for ep, v in values.items() if ep not in planted]
+    assert len(planted) == 5
+    assert min(values[ep] for ep in planted) > 3 * max(clean) + 1e-3
+    assert flagged == planted
