@@ -4,6 +4,7 @@
 dataset; ``@revision`` may follow. The Hub cache and ``HF_HUB_OFFLINE`` are huggingface-hub's own.
 """
 
+import os
 import re
 from pathlib import Path
 
@@ -22,7 +23,11 @@ def parse_hub_id(source: str) -> tuple[str, str | None] | None:
     return m.group("repo"), m.group("rev")
 
 
-def download(source: str, repo_id: str, revision: str | None = None, progress: bool = False) -> tuple[Path, str]:
+def _offline() -> bool:
+    return os.environ.get("HF_HUB_OFFLINE", "").strip().upper() in {"1", "ON", "YES", "TRUE"}
+
+
+def download(source: str, repo_id: str, revision: str | None = None) -> tuple[Path, str]:
     """Fetch (or find in the cache) the Parquet part of a Hub dataset; return (folder, commit)."""
     from huggingface_hub import snapshot_download
     from huggingface_hub.errors import (
@@ -36,6 +41,10 @@ def download(source: str, repo_id: str, revision: str | None = None, progress: b
     try:
         path = Path(snapshot_download(
             repo_id, repo_type="dataset", revision=revision, allow_patterns=ALLOW_PATTERNS,
+            # Read at call time: huggingface-hub reads them once, when it is first imported.
+            cache_dir=os.environ.get("HF_HUB_CACHE") or None,
+            endpoint=os.environ.get("HF_ENDPOINT") or None,
+            local_files_only=_offline(),
         ))
     except LocalEntryNotFoundError:
         raise BadInput(source, "is not in the Hugging Face cache and the Hub cannot be reached "

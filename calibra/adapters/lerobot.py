@@ -6,6 +6,7 @@ the widths of action and state, and compares what it finds with what meta/ decla
 """
 
 import json
+import os
 from pathlib import Path
 
 import duckdb
@@ -274,7 +275,7 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
     tasks = _tasks(root, version)
     by_episode: dict[int, dict] = {}
     for ep, fname, n, t0, t1, amin, amax, smin, smax in rows:
-        rel = str(Path(fname).resolve().relative_to(root.resolve()))
+        rel = os.path.relpath(fname, root)  # never resolve: Hub snapshots are symlinks into blobs/
         e = by_episode.setdefault(ep, {"n": 0, "t0": t0, "t1": t1, "files": [], "keys": []})
         e["n"] += n
         e["t0"], e["t1"] = min(e["t0"], t0), max(e["t1"], t1)

@@ -36,13 +36,13 @@ def register_adapter(module) -> None:
         ADAPTERS.insert(0, module)
 
 
-def resolve(source: str, progress: bool = False) -> Resolved:
+def resolve(source: str) -> Resolved:
     """Find the adapter for ``source``; download Hub datasets first. Raises BadInput."""
     source = str(source)
     hub_id = hub.parse_hub_id(source)
     if hub_id is not None:
         repo_id, revision = hub_id
-        root, commit = hub.download(source, repo_id, revision, progress=progress)
+        root, commit = hub.download(source, repo_id, revision)
         return Resolved(source, f"hub:{repo_id}", root, lerobot, revision=commit)
     path = Path(source).expanduser()
     if not path.exists():
