@@ -8,4 +8,4 @@ SELECT
     CAST({{ columns.action }} AS FLOAT[]) AS action,
     CAST({{ columns.state }} AS FLOAT[]) AS state{% for c in extra_columns %},
     {{ c | ident }}{% endfor %}
-FROM read_parquet({{ files | sql_list }}, union_by_name = true);
+FROM read_parquet({{ files | sql_list }}, union_by_name = {{ union_by_name }});

@@ -1,7 +1,7 @@
--- timing: how the dataset's clock behaves, in one row. LeRobot's recorder writes
+-- timing: how the dataset's clock behaves, in one row (a table: it scans every frame once). LeRobot's recorder writes
 -- timestamp = frame_index / fps, so on such data jitter and dropout read zero by construction;
 -- on_grid says so. measured_fps is 1 / median(dt), to hold against the declared fps.
-CREATE OR REPLACE VIEW timing AS
+CREATE OR REPLACE TABLE timing AS
 WITH offsets AS (
     SELECT episode_index, dt, period,
            abs((timestamp - first_value(timestamp) OVER (PARTITION BY episode_index ORDER BY frame_index))

@@ -50,6 +50,7 @@ class Landing:
     columns: dict[str, str]
     extra_columns: list[str]
     image_columns: list[str]
+    union_by_name: bool  # the data files' schemas differ: read them by column name
     episodes: pa.Table
     findings: list[Finding] = field(default_factory=list)
     declared: dict = field(default_factory=dict)

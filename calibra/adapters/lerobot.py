@@ -98,44 +98,51 @@ def _is_image_column(field: pa.Field) -> bool:
     return pa.types.is_struct(t) and any(t.field(i).name == "bytes" for i in range(t.num_fields))
 
 
-def _scan_data_files(root: Path, action_key: str | None, findings: list[Finding]):
-    """Read every footer under data/; keep the files that hold this dataset's frames.
+def _read_footers(root: Path) -> tuple[dict[Path, pa.Schema], dict[Path, str]]:
+    """Every file under data/: the schema of each readable Parquet file, the error of the rest."""
+    schemas, errors = {}, {}
+    files = sorted(p for p in (root / layout.DATA_DIR).rglob("*") if p.is_file() and not p.name.startswith("."))
+    for p in files:
+        try:
+            schemas[p] = pq.read_schema(p)
+        except Exception as exc:  # pyarrow raises several kinds for a damaged file
+            errors[p] = str(exc)
+    return schemas, errors
+
+
+def _classify_files(root: Path, schemas: dict, errors: dict, action_key: str, findings: list[Finding]):
+    """Keep the files that hold this dataset's frames; report the others.
 
     Files that are not this dataset's frames are reported once per folder, not once per file:
     a recorder's side folder of 171 JSON files is one finding, not 171.
     """
-    good, schemas = [], {}
     strays: dict[tuple[str, str], list[str]] = {}
-    data_dir = root / layout.DATA_DIR
-    files = sorted(p for p in data_dir.rglob("*") if p.is_file() and not p.name.startswith("."))
-    for p in files:
+    for p, error in errors.items():
         rel = str(p.relative_to(root))
-        try:
-            schema = pq.read_schema(p)
-        except Exception as exc:  # pyarrow raises several kinds for a damaged file
-            if p.suffix == ".parquet":
-                findings.append(Finding("unreadable_file", CRITICAL,
-                                        f"{rel} cannot be read as Parquet ({exc}); its episodes are missing",
-                                        scope="file", file=rel))
-            else:
-                strays.setdefault((str(Path(rel).parent), "not Parquet"), []).append(p.name)
-            continue
-        names = set(schema.names)
-        if "episode_index" not in names or (action_key and action_key not in names):
+        if p.suffix == ".parquet":
+            findings.append(Finding("unreadable_file", CRITICAL,
+                                    f"{rel} cannot be read as Parquet ({error}); its episodes are missing",
+                                    scope="file", file=rel))
+        else:
+            strays.setdefault((str(Path(rel).parent), "not Parquet"), []).append(p.name)
+    good = {}
+    for p, schema in schemas.items():
+        rel = str(p.relative_to(root))
+        if "episode_index" not in schema.names or action_key not in schema.names:
             strays.setdefault((str(Path(rel).parent), "with another schema"), []).append(p.name)
             continue
         if p.suffix != ".parquet":
             findings.append(Finding("file_name", WARNING, f"{rel} holds frames but has no .parquet extension",
                                     scope="file", file=rel))
-        good.append(p)
-        schemas[p] = schema
+        good[p] = schema
     for (folder, why), names in sorted(strays.items()):
+        names.sort()
         shown = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
         severity = INFO if why == "not Parquet" else WARNING
         findings.append(Finding("stray_file", severity,
                                 f"{folder}/: {len(names)} file(s) {why}, ignored ({shown})",
                                 scope="file", file=f"{folder}/{names[0]}"))
-    return good, schemas
+    return sorted(good), good
 
 
 def _declared_episodes(root: Path, version: str, findings: list[Finding]) -> dict[int, dict]:
@@ -196,7 +203,8 @@ def _tasks(root: Path, version: str) -> dict[int, str]:
     return out
 
 
-def _episode_frames(files: list[Path], fps: float, has_ts: bool, action_key: str, state_key: str | None):
+def _episode_frames(files: list[Path], fps: float, has_ts: bool, action_key: str, state_key: str | None,
+                    union_by_name: bool):
     """One row per (episode, file): frame counts, time span and vector widths, read from the data."""
     ts = "timestamp" if has_ts else f"frame_index / {float(fps)}"
     state_len = f'len("{state_key}")' if state_key else "NULL"
@@ -206,7 +214,7 @@ def _episode_frames(files: list[Path], fps: float, has_ts: bool, action_key: str
                count(*) AS n_frames, min({ts})::DOUBLE AS t0, max({ts})::DOUBLE AS t1,
                min(len("{action_key}")) AS action_dim_min, max(len("{action_key}")) AS action_dim_max,
                min({state_len}) AS state_dim_min, max({state_len}) AS state_dim_max
-        FROM read_parquet($files, filename = true, union_by_name = true)
+        FROM read_parquet($files, filename = true, union_by_name = {union_by_name})
         GROUP BY ALL ORDER BY episode_index, filename
     """
     return con.execute(sql, {"files": [str(f) for f in files]}).fetchall()
@@ -231,18 +239,17 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
     features = _features(info)
 
     declared_keys = {f.name for f in features}
-    probe_findings: list[Finding] = []
-    files, schemas = _scan_data_files(root, None, probe_findings)
-    if not files:
+    all_schemas, errors = _read_footers(root)
+    framed = [s for s in all_schemas.values() if "episode_index" in s.names]
+    if not framed:
         raise BadInput(root / layout.DATA_DIR, "holds no readable Parquet file with an episode_index column")
-    available = set().union(*(set(s.names) for s in schemas.values()))
+    available = set().union(*(set(s.names) for s in framed))
     action, action_note = _pick_key(action_key, layout.ACTION_KEYS, available, "action", root)
     if action is None:
         raise BadInput(root, f"has no action column (looked for {', '.join(layout.ACTION_KEYS)}); "
                              f"name one with --action-key (columns: {', '.join(sorted(available))})")
     state, state_note = _pick_key(state_key, layout.STATE_KEYS, available, "state", root)
-    # Now that the action key is known, rescan so files without it count as strays.
-    files, schemas = _scan_data_files(root, action, findings)
+    files, schemas = _classify_files(root, all_schemas, errors, action, findings)
     if not files:
         raise BadInput(root / layout.DATA_DIR, f"no data file has the '{action}' column")
     notes = [n for n in (action_note, state_note) if n]
@@ -265,9 +272,11 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
         and all(_numeric(s.field(c).type) for s in schemas.values() if c in s.names)
     )
     has_ts = all("timestamp" in s.names for s in schemas.values())
+    # Binding union_by_name reads every footer again on every query: only pay it when files differ.
+    union_by_name = len({s.to_string(show_schema_metadata=False) for s in schemas.values()}) > 1
 
     try:
-        rows = _episode_frames(files, fps, has_ts, action, state)
+        rows = _episode_frames(files, fps, has_ts, action, state, union_by_name)
     except duckdb.Error as exc:
         raise BadInput(root / layout.DATA_DIR, f"data files cannot be read together ({exc})") from None
 
@@ -316,7 +325,7 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
     return Landing(
         source=source, root=root, format=NAME, format_version=version, fps=fps,
         robot=info.get("robot_type"), features=features, action_key=action, state_key=state,
-        key_notes=notes, data_files=files, columns=columns, extra_columns=extras,
+        key_notes=notes, data_files=files, columns=columns, extra_columns=extras, union_by_name=union_by_name,
         image_columns=image_columns, episodes=table, findings=findings,
         declared={k: info.get(k) for k in ("total_episodes", "total_frames", "total_tasks")},
         action_dim=action_dim, state_dim=state_dim,

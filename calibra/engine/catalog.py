@@ -17,7 +17,9 @@ from calibra.engine.macros import Macro
 from calibra.resources import data_dir
 
 # Views over the landing, in dependency order (DuckDB binds a view when it is created).
-LANDING_VIEWS = ("steps", "step_intervals", "timing", "episodes", "findings")
+LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings")
+# Dataset-level tables that scan every frame: computed once per landing, stored in the database.
+LANDING_TABLES = ("timing",)
 # Views over the materialised tables, created once they exist.
 METRIC_VIEWS = ("episode_metrics", "dataset_metrics", "outliers", "flags")
 
@@ -57,6 +59,7 @@ def view_context(folder: Path, info: dict) -> dict:
         "files": info["steps"]["files"],
         "columns": info["steps"]["columns"],
         "extra_columns": info["steps"]["extra_columns"],
+        "union_by_name": "true" if info["steps"].get("union_by_name", True) else "false",
         "period": 1.0 / float(info["fps"]),
     }
 
@@ -89,7 +92,7 @@ def macro_rows(macros: dict[str, Macro]) -> pa.Table:
 def define_landing(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, macros: dict[str, Macro]) -> None:
     """Create the landing views, load every macro and the metrics_catalog table."""
     context = view_context(folder, info)
-    for view in LANDING_VIEWS:
+    for view in LANDING_VIEWS + LANDING_TABLES:
         con.execute(render(view, **context))
     for macro in macros.values():
         con.execute(macro.body)

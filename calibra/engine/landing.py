@@ -69,6 +69,7 @@ def _dataset_json(resolved, landing: Landing, fingerprint: str, options: dict) -
             "files": [str(p) for p in landing.data_files],
             "columns": landing.columns,
             "extra_columns": landing.extra_columns,
+            "union_by_name": landing.union_by_name,
         },
         "landed_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }

@@ -1,4 +1,4 @@
-"""Materialise ``episode_metrics.parquet`` incrementally, one DuckDB pass per analyzer and view.
+"""Materialise ``episode_metrics.parquet`` incrementally, one DuckDB pass per input view.
 
 A column is reused when its macro version is unchanged; an episode's row is reused when the
 files it came from are unchanged (``source_key``). So an unchanged dataset recomputes nothing,
@@ -71,8 +71,9 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
     report.computed_episodes = len(dirty)
 
     result = current
-    key = lambda m: (m.analyzer, m.view)  # noqa: E731
-    for (analyzer, view), group in groupby(sorted(macros.values(), key=key), key=key):
+    # One pass per input view: every analyzer's metrics over the same frames share one scan.
+    key = lambda m: m.view  # noqa: E731
+    for view, group in groupby(sorted(macros.values(), key=key), key=key):
         group = list(group)
         stale = [m for m in group
                  if previous is None or versions.get(m.name) != m.version or m.name not in previous.columns]
@@ -81,7 +82,7 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
         report.reused_columns += [m.name for m in fresh]
         if stale:
             if on_step:
-                on_step(f"{analyzer}: computing {', '.join(m.name for m in stale)} for every episode")
+                on_step(f"{view}: computing {', '.join(m.name for m in stale)} for every episode")
             result = result.join(_run_pass(con, view, stale, None), on="episode_index", how="left")
             report.passes += 1
         if fresh:
@@ -89,7 +90,7 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
                 "episode_index", *[m.name for m in fresh])
             if dirty:
                 if on_step:
-                    on_step(f"{analyzer}: computing {len(dirty)} new or changed episodes")
+                    on_step(f"{view}: computing {len(dirty)} new or changed episodes")
                 new = _run_pass(con, view, fresh, dirty)
                 old = pl.concat([old, new.cast(old.schema)], how="vertical_relaxed")
                 report.passes += 1

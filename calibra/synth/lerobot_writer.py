@@ -17,6 +17,12 @@ def _feature(dtype: str, shape: list[int], names) -> dict:
     return {"dtype": dtype, "shape": shape, "names": names}
 
 
+def _stats(values: np.ndarray) -> dict:
+    values = np.asarray(values, dtype=np.float64).reshape(len(values), -1)
+    return {"min": values.min(0).tolist(), "max": values.max(0).tolist(), "mean": values.mean(0).tolist(),
+            "std": values.std(0).tolist(), "count": [int(len(values))]}
+
+
 def _image_column(rng: np.random.Generator, n_frames: int, n_bytes: int) -> pa.Array:
     # LeRobot stores embedded images as struct<bytes, path>; random bytes do not compress, so the
     # file really is as large as a dataset with that many image bytes per frame.
@@ -57,6 +63,7 @@ def write_lerobot_v21(
     chunks_size = 1000
 
     global_index = 0
+    episode_stats = []
     for ep in episodes:
         n = len(ep.timestamp)
         columns = {
@@ -73,6 +80,9 @@ def write_lerobot_v21(
         if image_bytes:
             columns[IMAGE_KEY] = _image_column(rng, n, image_bytes)
         global_index += n
+        episode_stats.append({"episode_index": ep.index, "stats": {
+            "action": _stats(ep.action), "observation.state": _stats(ep.state),
+            "timestamp": _stats(ep.timestamp)}})
         path = root / layout.V21_DATA_PATH.format(
             episode_chunk=ep.index // chunks_size, episode_index=ep.index
         )
@@ -113,6 +123,14 @@ def write_lerobot_v21(
     with open(root / layout.TASKS_JSONL, "w") as f:
         for t in tasks:
             f.write(json.dumps({"task_index": task_index[t], "task": t}) + "\n")
+    with open(root / layout.EPISODES_STATS_JSONL, "w") as f:
+        for row in episode_stats:
+            f.write(json.dumps(row) + "\n")
+    all_action = np.concatenate([ep.action for ep in episodes])
+    all_state = np.concatenate([ep.state for ep in episodes])
+    all_ts = np.concatenate([ep.timestamp for ep in episodes])
+    stats = {"action": _stats(all_action), "observation.state": _stats(all_state), "timestamp": _stats(all_ts)}
+    (root / layout.STATS_JSON).write_text(json.dumps(stats, indent=2))
     manifest = {
         str(ep.index): {"defects": ep.defects, "detail": ep.detail} for ep in episodes if ep.defects
     }

@@ -1,0 +1,127 @@
+"""Benchmark a cold and a warm `calibra audit` against a naive script and lerobot-doctor.
+
+Generates a LeRobot v2.1 dataset (default 2,000 episodes x 500 frames x 14-D, with a 4 KB
+embedded image column per frame), then, in the same run and on the same files, times and
+measures the peak resident memory of:
+
+  calibra_cold   `calibra audit DATA --json` in an empty workspace
+  calibra_warm   the same command again (nothing changed)
+  naive          each episode's whole Parquet file read with pyarrow, metrics looped in numpy
+  lerobot_doctor `lerobot-doctor check DATA --json` (PyPI: lerobot-doctor), when installed
+
+Every command runs in its own child process; peak memory is that child's ru_maxrss. Prints one
+JSON document with the figures and the ratios against calibra_cold.
+
+    python experiments/bench_audit.py --episodes 2000 --frames 500 --dim 14 --image-bytes 4096
+"""
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+# Runs one command as a grandchild and reports its wall time and peak RSS (kB on Linux).
+_MEASURE = """
+import json, resource, subprocess, sys, time
+t = time.perf_counter()
+p = subprocess.run(sys.argv[1:], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+wall = time.perf_counter() - t
+print(json.dumps({"wall_s": wall, "peak_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
+                  "rc": p.returncode, "stdout_tail": p.stdout[-4000:].decode(errors="replace"),
+                  "stderr_tail": p.stderr[-2000:].decode(errors="replace")}))
+"""
+
+# The script a user would write: read each file whole, compute the metrics with numpy.
+_NAIVE = """
+import sys, json, glob
+import numpy as np, pyarrow.parquet as pq
+root, fps = sys.argv[1], float(sys.argv[2])
+out = {}
+for f in sorted(glob.glob(root + "/data/*/*.parquet")):
+    t = pq.read_table(f)                   # every column, images included
+    ts = t["timestamp"].to_numpy().astype(np.float64)
+    ep = int(t["episode_index"][0].as_py())
+    dt = np.diff(ts)
+    missing = np.maximum(np.round(dt * fps) - 1, 0).sum()
+    out[ep] = {"n_frames": len(ts), "jitter_cv": float(dt.std(ddof=1) / dt.mean()),
+               "dropout_rate": float(missing / (len(ts) + missing))}
+print(json.dumps({"episodes": len(out)}))
+"""
+
+
+def measure(cmd: list[str], env=None) -> dict:
+    p = subprocess.run([sys.executable, "-c", _MEASURE, *cmd], capture_output=True, text=True, env=env)
+    if p.returncode != 0:
+        return {"rc": p.returncode, "error": p.stderr[-2000:]}
+    return json.loads(p.stdout)
+
+
+def find_doctor(explicit: str | None) -> str | None:
+    if explicit:
+        return explicit
+    return shutil.which("lerobot-doctor")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--episodes", type=int, default=2000)
+    ap.add_argument("--frames", type=int, default=500)
+    ap.add_argument("--dim", type=int, default=14)
+    ap.add_argument("--image-bytes", type=int, default=4096)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--data", type=Path, help="reuse (or create) the generated dataset here")
+    ap.add_argument("--doctor", help="path to the lerobot-doctor executable (default: on PATH)")
+    ap.add_argument("--skip-doctor", action="store_true")
+    ap.add_argument("--skip-naive", action="store_true")
+    ap.add_argument("--keep", action="store_true", help="keep the generated dataset")
+    args = ap.parse_args()
+
+    from calibra.synth.demo import build_demo
+
+    scratch = Path(tempfile.mkdtemp(prefix="calibra_bench_"))
+    data = args.data or scratch / "dataset"
+    t = time.perf_counter()
+    build_demo(n_episodes=args.episodes, n_frames=args.frames, dim=args.dim, seed=args.seed,
+               image_bytes=args.image_bytes, out=data)
+    generate_s = time.perf_counter() - t
+    size_mb = sum(f.stat().st_size for f in data.rglob("*") if f.is_file()) / 2**20
+
+    calibra = [sys.executable, "-m", "calibra", "audit", str(data), "--json"]
+    env = {**os.environ, "CALIBRA_HOME": str(scratch / "workspace")}
+    results = {"calibra_cold": measure(calibra, env), "calibra_warm": measure(calibra, env)}
+    if not args.skip_naive:
+        results["naive"] = measure([sys.executable, "-c", _NAIVE, str(data), "50"])
+    doctor = None if args.skip_doctor else find_doctor(args.doctor)
+    if doctor:
+        results["lerobot_doctor"] = measure([doctor, "check", str(data), "--json"])
+    else:
+        results["lerobot_doctor"] = {"skipped": "lerobot-doctor not installed (pip install lerobot-doctor)"
+                                     if not args.skip_doctor else "--skip-doctor"}
+
+    cold = results["calibra_cold"]
+    for name, r in results.items():
+        r.pop("stdout_tail", None) if r.get("rc") == 0 else None
+        if "wall_s" in r and name != "calibra_cold" and cold.get("wall_s"):
+            r["time_vs_calibra_cold"] = r["wall_s"] / cold["wall_s"]
+            r["memory_vs_calibra_cold"] = r["peak_rss_mb"] / cold["peak_rss_mb"]
+    print(json.dumps({
+        "dataset": {"episodes": args.episodes, "frames_per_episode": args.frames, "dim": args.dim,
+                    "image_bytes_per_frame": args.image_bytes, "size_mb": round(size_mb, 1),
+                    "generate_s": round(generate_s, 1)},
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()},
+        "results": results,
+    }, indent=2))
+    if not args.keep and not args.data:
+        shutil.rmtree(scratch, ignore_errors=True)
+    else:
+        shutil.rmtree(scratch / "workspace", ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
