@@ -9,8 +9,10 @@ measures the peak resident memory of:
   naive          each episode's whole Parquet file read with pyarrow, metrics looped in numpy
   lerobot_doctor `lerobot-doctor check DATA --json` (PyPI: lerobot-doctor), when installed
 
-Every command runs in its own child process; peak memory is that child's ru_maxrss. Prints one
-JSON document with the figures and the ratios against calibra_cold.
+Every command runs in its own child process; peak memory is that child's ru_maxrss. The round
+runs twice: with the dataset's pages evicted from the OS page cache before every command
+(posix_fadvise DONTNEED: a first look at data on disk), and with the page cache warm (data just
+written or read). Prints one JSON document with the figures and the ratios against calibra_cold.
 
     python experiments/bench_audit.py --episodes 2000 --frames 500 --dim 14 --image-bytes 4096
 """
@@ -32,8 +34,8 @@ import json, resource, subprocess, sys, time
 t = time.perf_counter()
 p = subprocess.run(sys.argv[1:], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 wall = time.perf_counter() - t
-print(json.dumps({"wall_s": wall, "peak_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
-                  "rc": p.returncode, "stdout_tail": p.stdout[-4000:].decode(errors="replace"),
+rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+print(json.dumps({"wall_s": wall, "peak_rss_mb": rss, "rc": p.returncode,
                   "stderr_tail": p.stderr[-2000:].decode(errors="replace")}))
 """
 
@@ -62,10 +64,45 @@ def measure(cmd: list[str], env=None) -> dict:
     return json.loads(p.stdout)
 
 
+def evict(root: Path) -> None:
+    """Drop the dataset's file pages from the OS page cache, so the next read comes from disk."""
+    for f in root.rglob("*"):
+        if f.is_file():
+            fd = os.open(f, os.O_RDONLY)
+            try:
+                os.posix_fadvise(fd, 0, 0, os.POSIX_FADV_DONTNEED)
+            finally:
+                os.close(fd)
+
+
+def run_round(data: Path, scratch: Path, doctor: str | None, naive: bool, cold_cache: bool) -> dict:
+    def timed(cmd, env=None):
+        if cold_cache:
+            evict(data)
+        return measure(cmd, env)
+
+    workspace = scratch / ("workspace_cold_cache" if cold_cache else "workspace_warm_cache")
+    shutil.rmtree(workspace, ignore_errors=True)
+    calibra = [sys.executable, "-m", "calibra", "audit", str(data), "--json"]
+    env = {**os.environ, "CALIBRA_HOME": str(workspace)}
+    results = {"calibra_cold": timed(calibra, env), "calibra_warm": timed(calibra, env)}
+    if naive:
+        results["naive"] = timed([sys.executable, "-c", _NAIVE, str(data), "50"])
+    if doctor:
+        results["lerobot_doctor"] = timed([doctor, "check", str(data), "--json"])
+    cold = results["calibra_cold"]
+    for name, r in results.items():
+        if r.get("rc") == 0:
+            r.pop("stderr_tail", None)
+        if "wall_s" in r and name != "calibra_cold" and cold.get("wall_s"):
+            r["time_vs_calibra_cold"] = r["wall_s"] / cold["wall_s"]
+            r["memory_vs_calibra_cold"] = r["peak_rss_mb"] / cold["peak_rss_mb"]
+    shutil.rmtree(workspace, ignore_errors=True)
+    return results
+
+
 def find_doctor(explicit: str | None) -> str | None:
-    if explicit:
-        return explicit
-    return shutil.which("lerobot-doctor")
+    return explicit or shutil.which("lerobot-doctor")
 
 
 def main() -> None:
@@ -80,6 +117,7 @@ def main() -> None:
     ap.add_argument("--skip-doctor", action="store_true")
     ap.add_argument("--skip-naive", action="store_true")
     ap.add_argument("--keep", action="store_true", help="keep the generated dataset")
+    ap.add_argument("--warm-cache-only", action="store_true", help="skip the evicted-page-cache round")
     args = ap.parse_args()
 
     from calibra.synth.demo import build_demo
@@ -92,35 +130,23 @@ def main() -> None:
     generate_s = time.perf_counter() - t
     size_mb = sum(f.stat().st_size for f in data.rglob("*") if f.is_file()) / 2**20
 
-    calibra = [sys.executable, "-m", "calibra", "audit", str(data), "--json"]
-    env = {**os.environ, "CALIBRA_HOME": str(scratch / "workspace")}
-    results = {"calibra_cold": measure(calibra, env), "calibra_warm": measure(calibra, env)}
-    if not args.skip_naive:
-        results["naive"] = measure([sys.executable, "-c", _NAIVE, str(data), "50"])
     doctor = None if args.skip_doctor else find_doctor(args.doctor)
-    if doctor:
-        results["lerobot_doctor"] = measure([doctor, "check", str(data), "--json"])
-    else:
-        results["lerobot_doctor"] = {"skipped": "lerobot-doctor not installed (pip install lerobot-doctor)"
-                                     if not args.skip_doctor else "--skip-doctor"}
-
-    cold = results["calibra_cold"]
-    for name, r in results.items():
-        r.pop("stdout_tail", None) if r.get("rc") == 0 else None
-        if "wall_s" in r and name != "calibra_cold" and cold.get("wall_s"):
-            r["time_vs_calibra_cold"] = r["wall_s"] / cold["wall_s"]
-            r["memory_vs_calibra_cold"] = r["peak_rss_mb"] / cold["peak_rss_mb"]
+    rounds = {}
+    if not args.warm_cache_only:
+        rounds["page_cache_evicted"] = run_round(data, scratch, doctor, not args.skip_naive, cold_cache=True)
+    rounds["page_cache_warm"] = run_round(data, scratch, doctor, not args.skip_naive, cold_cache=False)
+    doctor_note = None if doctor else ("--skip-doctor" if args.skip_doctor else
+                                       "lerobot-doctor not installed (pip install lerobot-doctor)")
     print(json.dumps({
         "dataset": {"episodes": args.episodes, "frames_per_episode": args.frames, "dim": args.dim,
                     "image_bytes_per_frame": args.image_bytes, "size_mb": round(size_mb, 1),
                     "generate_s": round(generate_s, 1)},
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()},
-        "results": results,
+        "lerobot_doctor_skipped": doctor_note,
+        "results": rounds,
     }, indent=2))
-    if not args.keep and not args.data:
+    if not args.keep:
         shutil.rmtree(scratch, ignore_errors=True)
-    else:
-        shutil.rmtree(scratch / "workspace", ignore_errors=True)
 
 
 if __name__ == "__main__":

@@ -50,7 +50,8 @@ def download(source: str, repo_id: str, revision: str | None = None) -> tuple[Pa
         raise BadInput(source, "is not in the Hugging Face cache and the Hub cannot be reached "
                                "(HF_HUB_OFFLINE is set, or there is no network); download it once online") from None
     except (RepositoryNotFoundError, GatedRepoError):
-        raise BadInput(source, "no such dataset on the Hugging Face Hub, or it is gated (log in with `hf auth login`)") from None
+        raise BadInput(source, "no such dataset on the Hugging Face Hub, or it is gated "
+                               "(log in with `hf auth login`)") from None
     except RevisionNotFoundError:
         raise BadInput(source, f"the Hub dataset has no revision '{revision}'") from None
     except HfHubHTTPError as exc:

@@ -13,6 +13,7 @@ import duckdb
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from calibra import sqlfiles
 from calibra.adapters import lerobot_layout as layout
 from calibra.adapters.base import (
     CRITICAL,
@@ -176,7 +177,8 @@ def _declared_episodes(root: Path, version: str, findings: list[Finding]) -> dic
             tasks = row.get("tasks") or []
             declared[int(row["episode_index"])] = {"length": row.get("length"), "task": tasks[0] if tasks else None}
         except (json.JSONDecodeError, KeyError, TypeError, ValueError):
-            findings.append(Finding("metadata", WARNING, f"{layout.EPISODES_JSONL} line {lineno} is not a valid episode record"))
+            findings.append(Finding("metadata", WARNING,
+                                    f"{layout.EPISODES_JSONL} line {lineno} is not a valid episode record"))
     return declared
 
 
@@ -190,7 +192,7 @@ def _tasks(root: Path, version: str) -> dict[int, str]:
             (c for c in t.column_names if c != "task_index"), None)
         if text_col is None or "task_index" not in t.column_names:
             return {}
-        return {int(i): str(s) for i, s in zip(t["task_index"].to_pylist(), t[text_col].to_pylist())}
+        return {int(i): str(s) for i, s in zip(t["task_index"].to_pylist(), t[text_col].to_pylist(), strict=True)}
     path = root / layout.TASKS_JSONL
     out = {}
     if path.exists():
@@ -203,21 +205,35 @@ def _tasks(root: Path, version: str) -> dict[int, str]:
     return out
 
 
-def _episode_frames(files: list[Path], fps: float, has_ts: bool, action_key: str, state_key: str | None,
-                    union_by_name: bool):
+def _fixed_width(schemas, key: str) -> int | None:
+    """The vector width when every file stores ``key`` as one fixed_size_list, else None."""
+    widths = set()
+    for schema in schemas:
+        t = schema.field(key).type if key in schema.names else None
+        if t is None or not pa.types.is_fixed_size_list(t):
+            return None
+        widths.add(t.list_size)
+    return widths.pop() if len(widths) == 1 else None
+
+
+def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action_key: str,
+                    state_key: str | None, union_by_name: bool):
     """One row per (episode, file): frame counts, time span and vector widths, read from the data."""
-    ts = "timestamp" if has_ts else f"frame_index / {float(fps)}"
-    state_len = f'len("{state_key}")' if state_key else "NULL"
-    con = duckdb.connect()
-    sql = f"""
-        SELECT episode_index::BIGINT AS episode_index, filename,
-               count(*) AS n_frames, min({ts})::DOUBLE AS t0, max({ts})::DOUBLE AS t1,
-               min(len("{action_key}")) AS action_dim_min, max(len("{action_key}")) AS action_dim_max,
-               min({state_len}) AS state_dim_min, max({state_len}) AS state_dim_max
-        FROM read_parquet($files, filename = true, union_by_name = {union_by_name})
-        GROUP BY ALL ORDER BY episode_index, filename
-    """
-    return con.execute(sql, {"files": [str(f) for f in files]}).fetchall()
+
+    def width(agg: str, key: str | None) -> str:
+        if key is None:
+            return "NULL"
+        fixed = _fixed_width(schemas, key)
+        # A fixed_size_list's width is in the schema: reading the vectors to measure it is waste.
+        return str(fixed) if fixed is not None else f"{agg}(len({sqlfiles.ident(key)}))"
+
+    sql = sqlfiles.render(
+        "adapters/lerobot_episode_frames",
+        timestamp="timestamp" if has_ts else f"frame_index / {float(fps)}",
+        width=width, action=action_key, state=state_key,
+        union_by_name="true" if union_by_name else "false",
+    )
+    return duckdb.connect().execute(sql, {"files": [str(f) for f in files]}).fetchall()
 
 
 def land(root: Path, source: str, action_key: str | None = None, state_key: str | None = None) -> Landing:
@@ -276,7 +292,7 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
     union_by_name = len({s.to_string(show_schema_metadata=False) for s in schemas.values()}) > 1
 
     try:
-        rows = _episode_frames(files, fps, has_ts, action, state, union_by_name)
+        rows = _episode_frames(files, schemas.values(), fps, has_ts, action, state, union_by_name)
     except duckdb.Error as exc:
         raise BadInput(root / layout.DATA_DIR, f"data files cannot be read together ({exc})") from None
 

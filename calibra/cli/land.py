@@ -6,7 +6,7 @@ import typer
 
 from calibra.cli import common
 from calibra.dataset import open_dataset
-from calibra.engine.catalog import LANDING_TABLES, LANDING_VIEWS, METRIC_VIEWS
+from calibra.engine.catalog import LANDING_VIEWS, METRIC_VIEWS
 
 
 @common.handle_errors
@@ -26,7 +26,7 @@ def land(
     result = {
         "workspace": str(ds.workspace),
         "database": str(ds.workspace / "calibra.duckdb"),
-        "views": list(LANDING_VIEWS + LANDING_TABLES + METRIC_VIEWS),
+        "views": list(LANDING_VIEWS + METRIC_VIEWS),
         "n_episodes": ds.info["n_episodes"],
         "n_frames": ds.info["n_frames"],
         "materialisation": ds.materialisation,

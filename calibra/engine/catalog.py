@@ -9,48 +9,20 @@ import os
 from pathlib import Path
 
 import duckdb
-import jinja2
 import pyarrow as pa
 
+from calibra import sqlfiles
 from calibra.engine import workspace as ws
 from calibra.engine.macros import Macro
 from calibra.resources import data_dir
 
 # Views over the landing, in dependency order (DuckDB binds a view when it is created).
 LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings")
-# Dataset-level tables that scan every frame: computed once per landing, stored in the database.
-LANDING_TABLES = ("timing",)
 # Views over the materialised tables, created once they exist.
-METRIC_VIEWS = ("episode_metrics", "dataset_metrics", "outliers", "flags")
+METRIC_VIEWS = ("episode_metrics", "dataset_metrics", "timing", "outliers", "flags")
 
 
-def _ident(name: str) -> str:
-    return '"' + str(name).replace('"', '""') + '"'
-
-
-def _literal(text) -> str:
-    return "'" + str(text).replace("'", "''") + "'"
-
-
-def _sql_list(items) -> str:
-    return "[" + ", ".join(_literal(i) for i in items) + "]"
-
-
-def _path_literal(folder, name: str) -> str:
-    return _literal(Path(folder) / name)
-
-
-_env = jinja2.Environment(
-    loader=jinja2.FileSystemLoader(str(data_dir("sql"))),
-    undefined=jinja2.StrictUndefined,
-    keep_trailing_newline=True,
-)
-_env.filters.update(ident=_ident, sql_list=_sql_list, path_literal=_path_literal)
-
-
-def render(name: str, **context) -> str:
-    """The SQL of ``sql/<name>.sql`` rendered with ``context``."""
-    return _env.get_template(f"{name}.sql").render(**context)
+render = sqlfiles.render
 
 
 def view_context(folder: Path, info: dict) -> dict:
@@ -92,7 +64,7 @@ def macro_rows(macros: dict[str, Macro]) -> pa.Table:
 def define_landing(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, macros: dict[str, Macro]) -> None:
     """Create the landing views, load every macro and the metrics_catalog table."""
     context = view_context(folder, info)
-    for view in LANDING_VIEWS + LANDING_TABLES:
+    for view in LANDING_VIEWS:
         con.execute(render(view, **context))
     for macro in macros.values():
         con.execute(macro.body)
@@ -101,9 +73,10 @@ def define_landing(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, mac
     con.unregister("macro_rows")
 
 
-def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path) -> None:
+def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict) -> None:
+    context = view_context(folder, info)
     for view in METRIC_VIEWS:
-        con.execute(render(view, folder=folder))
+        con.execute(render(view, **context))
 
 
 def build_temporary(folder: Path) -> tuple[duckdb.DuckDBPyConnection, Path]:

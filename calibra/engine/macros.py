@@ -1,10 +1,10 @@
 """The metric registry: built by scanning macros/, one file per metric, header then body.
 
-A header is a block of ``-- key: value`` lines; ``negligible`` (optional) is the smallest
-difference from the dataset median that means something, so float rounding is never an outlier. ``needs: view(col, ...)`` names the per-frame
+A header is a block of ``-- key: value`` lines. ``needs: view(col, ...)`` names the per-frame
 view the macro aggregates and the columns passed to it, so the call is ``name(col, ...)`` grouped
-by episode. When a definition changes, a new file with a higher version sits beside the old one;
-the highest version of each name is the one loaded.
+by episode. ``negligible`` (optional) is the smallest difference from the dataset median that
+means something, so float rounding is never an outlier. When a definition changes, a new file
+with a higher version sits beside the old one; the highest version of each name is loaded.
 """
 
 import re

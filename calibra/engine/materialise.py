@@ -112,7 +112,7 @@ def write_dataset_metrics(folder: Path, metrics: pl.DataFrame, macros: dict[str,
         values = metrics[m.name].cast(pl.Float64).to_numpy() if m.name in metrics.columns else np.array([])
         values = values[np.isfinite(values)]
         mean, low, high = bootstrap.mean_interval(values)
-        for k, v in zip(rows, (m.name, mean, low, high, int(values.size), m.version)):
+        for k, v in zip(rows, (m.name, mean, low, high, int(values.size), m.version), strict=True):
             rows[k].append(v)
     table = pa.table({
         "metric": pa.array(rows["metric"], pa.string()),

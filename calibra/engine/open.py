@@ -54,7 +54,7 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     try:
         catalog.define_landing(con, folder, info, registry)
         report = materialise(con, folder, registry, on_step)
-        catalog.define_metric_views(con, folder)
+        catalog.define_metric_views(con, folder, info)
         catalog.publish(con, tmp, folder)
     except BaseException:
         con.close()

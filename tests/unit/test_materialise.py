@@ -5,6 +5,7 @@ import shutil
 import pyarrow.parquet as pq
 
 import calibra
+from calibra.engine import macros
 from calibra.engine.open import open_catalog
 from calibra.resources import data_dir
 from calibra.synth import simulate_dataset, write_lerobot_v21
@@ -38,7 +39,7 @@ def test_version_bump_recomputes_that_column_only(make_dataset, tmp_path):
     path.write_text(path.read_text().replace("-- version: 1", "-- version: 2"))
     _, report, metrics = _open(root, macro_dir=macro_dir)
     assert report.recomputed_columns == ["jitter_cv"]
-    assert set(report.reused_columns) == {"n_frames", "dropout_rate"}
+    assert set(report.reused_columns) == set(macros.scan(macro_dir)) - {"jitter_cv"}
     assert report.computed_episodes == 0 and report.passes == 1
     versions = pq.read_schema(next(root.parent.glob("calibra_home/datasets/*/episode_metrics.parquet"))).metadata
     assert b'"jitter_cv": 2' in versions[b"calibra.metric_versions"]

@@ -1,0 +1,14 @@
+-- One row per (episode, data file): frame count, time span and, where the Parquet type does not
+-- fix it, the range of action and state widths. Reads only these columns, never the images.
+SELECT episode_index::BIGINT AS episode_index,
+       filename,
+       count(*) AS n_frames,
+       min({{ timestamp }})::DOUBLE AS t0,
+       max({{ timestamp }})::DOUBLE AS t1,
+       {{ width("min", action) }} AS action_dim_min,
+       {{ width("max", action) }} AS action_dim_max,
+       {{ width("min", state) }} AS state_dim_min,
+       {{ width("max", state) }} AS state_dim_max
+FROM read_parquet($files, filename = true, union_by_name = {{ union_by_name }})
+GROUP BY ALL
+ORDER BY episode_index, filename
