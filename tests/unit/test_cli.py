@@ -156,3 +156,13 @@ def test_interrupted_catalog_build_leaves_nothing_that_looks_finished(make_datas
     assert not list(folder.glob(".*tmp*"))
     assert invoke(command, root).exit_code == 0  # and the next run finishes the job
     assert (folder / "calibra.duckdb").exists()
+
+
+def test_readme_documents_every_command_and_starts_with_the_two_setup_commands():
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    head = "\n".join(readme.splitlines()[:12])
+    assert "calibra demo" in head and "pytest" in head
+    for command in app.registered_commands:
+        assert f"calibra {command.name}" in readme, f"README does not document `calibra {command.name}`"
