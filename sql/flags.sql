@@ -1,5 +1,5 @@
--- flags: what is wrong, in one table. Three sources: landing findings (files, totals, lengths),
--- the dataset clock (timing view), and episodes that stand out in a metric in the direction the
+-- flags: what is wrong, in one table. Four sources: landing findings (files, totals, lengths),
+-- the dataset clock (timing view), near-duplicate episode pairs, and episodes that stand out in a metric in the direction the
 -- metric calls worse (an outlier in the better direction is not a flag).
 CREATE OR REPLACE VIEW flags AS
 SELECT 'landing' AS source, scope, episode_index, "check" AS metric, NULL::DOUBLE AS value,
@@ -23,6 +23,10 @@ SELECT 'timing', 'dataset', NULL, 'non_increasing_timestamps', non_increasing_st
               non_increasing_steps, array_to_string(non_increasing_episodes[1:10], ', '))
 FROM timing
 WHERE non_increasing_steps > 0
+UNION ALL
+SELECT 'pairs', 'episode', episode_b, 'near_duplicate', distance, threshold, 'warning',
+       printf('near-duplicate of episode %d (signature RMS distance %.3g < %.3g)', episode_a, distance, threshold)
+FROM near_duplicates
 UNION ALL
 SELECT 'outlier', 'episode', episode_index, metric, value, 3.5, 'warning',
        printf('%s = %.4g is %s (modified z %.1f, dataset median %.4g)',

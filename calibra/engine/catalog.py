@@ -14,12 +14,15 @@ import pyarrow as pa
 from calibra import sqlfiles
 from calibra.engine import workspace as ws
 from calibra.engine.macros import Macro
+from calibra.metrics import udfs
+from calibra.metrics.smoothness import JERK_SIGMA as DEFAULT_JERK_SIGMA
 from calibra.resources import data_dir
 
 # Views over the landing, in dependency order (DuckDB binds a view when it is created).
-LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings")
+LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings", "dataset_constants", "frames")
 # Views over the materialised tables, created once they exist.
-METRIC_VIEWS = ("episode_metrics", "dataset_metrics", "timing", "outliers", "flags")
+METRIC_VIEWS = ("episode_metrics", "episode_features", "dataset_metrics", "near_duplicates", "episode_neighbours",
+                "timing", "dataset_level", "outliers", "flags")
 
 
 render = sqlfiles.render
@@ -33,6 +36,8 @@ def view_context(folder: Path, info: dict) -> dict:
         "extra_columns": info["steps"]["extra_columns"],
         "union_by_name": "true" if info["steps"].get("union_by_name", True) else "false",
         "period": 1.0 / float(info["fps"]),
+        "gripper_dims": "[" + ", ".join(str(d + 1) for d in info.get("gripper_dims", [])) + "]",  # 1-based
+        "jerk_sigma": float(info["options"].get("sigma_limit") or DEFAULT_JERK_SIGMA),
     }
 
 
@@ -82,7 +87,7 @@ def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict
 def build_temporary(folder: Path) -> tuple[duckdb.DuckDBPyConnection, Path]:
     """A connection to a new database under a temporary name beside ``calibra.duckdb``."""
     tmp = ws.temp_path_beside(folder / ws.CATALOG_DB)
-    return duckdb.connect(str(tmp)), tmp
+    return prepare(duckdb.connect(str(tmp))), tmp
 
 
 def publish(con: duckdb.DuckDBPyConnection, tmp: Path, folder: Path) -> None:
@@ -92,5 +97,11 @@ def publish(con: duckdb.DuckDBPyConnection, tmp: Path, folder: Path) -> None:
     Path(str(tmp) + ".wal").unlink(missing_ok=True)
 
 
+def prepare(con: duckdb.DuckDBPyConnection) -> duckdb.DuckDBPyConnection:
+    """Register the numpy metric functions the macros call (they live in Python, not the file)."""
+    udfs.register(con)
+    return con
+
+
 def connect(folder: Path, read_only: bool = False) -> duckdb.DuckDBPyConnection:
-    return duckdb.connect(str(folder / ws.CATALOG_DB), read_only=read_only)
+    return prepare(duckdb.connect(str(folder / ws.CATALOG_DB), read_only=read_only))

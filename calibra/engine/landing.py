@@ -4,6 +4,7 @@ dataset.json is written last, holding the source fingerprint, so an interrupted 
 nothing a later run mistakes for a finished one. An unchanged fingerprint reuses everything.
 """
 
+import json
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -40,6 +41,14 @@ def _findings_table(landing: Landing) -> pa.Table:
     return pa.Table.from_pylist(rows, schema=FINDINGS_SCHEMA)
 
 
+def _gripper_dims(landing: Landing, requested) -> list[int]:
+    """0-based action dimensions that are grippers: as requested, else those named "gripper"."""
+    if requested is not None:
+        return sorted({int(d) for d in requested})
+    action = next((f for f in landing.features if f.name == landing.action_key), None)
+    return [i for i, name in enumerate((action.names if action else None) or []) if "gripper" in name.lower()]
+
+
 def _dataset_json(resolved, landing: Landing, fingerprint: str, options: dict) -> dict:
     n_frames = sum(landing.episodes["n_frames"].to_pylist())
     return {
@@ -59,6 +68,7 @@ def _dataset_json(resolved, landing: Landing, fingerprint: str, options: dict) -
         "action_key": landing.action_key,
         "state_key": landing.state_key,
         "key_notes": landing.key_notes,
+        "gripper_dims": _gripper_dims(landing, options.get("gripper_dims")),
         "action_dim": landing.action_dim,
         "state_dim": landing.state_dim,
         "image_columns": landing.image_columns,
@@ -76,16 +86,25 @@ def _dataset_json(resolved, landing: Landing, fingerprint: str, options: dict) -
 
 
 def land(source: str, workspace=None, action_key: str | None = None, state_key: str | None = None,
-         on_step=None) -> Landed:
-    """Land ``source`` (or reuse its landing) and return its workspace folder and dataset.json."""
+         on_step=None, gripper_dims=None, sigma_limit: float | None = None) -> Landed:
+    """Land ``source`` (or reuse its landing) and return its workspace folder and dataset.json.
+
+    Args:
+        source: a local dataset or a Hub ID.
+        workspace: overrides $CALIBRA_HOME.
+        action_key, state_key: the source columns to use as ``action`` and ``state``.
+        on_step: called with a description of each long step.
+        gripper_dims: 0-based action dimensions that are grippers (default: named "gripper").
+        sigma_limit: the jerk-spike threshold in MADs (default 5).
+    """
     resolved = registry.resolve(source)
     folder = ws.dataset_folder(ws.home(workspace), resolved.identity, _display_name(resolved))
-    options = {"action_key": action_key, "state_key": state_key}
+    options = {"action_key": action_key, "state_key": state_key,
+               "gripper_dims": sorted(gripper_dims) if gripper_dims is not None else None,
+               "sigma_limit": sigma_limit}
     fingerprint = resolved.fingerprint()
     info_path = folder / ws.DATASET_JSON
     if info_path.exists():
-        import json
-
         previous = json.loads(info_path.read_text())
         if previous.get("fingerprint") == fingerprint and previous.get("options") == options:
             return Landed(folder, previous, reused=True)

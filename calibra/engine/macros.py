@@ -3,7 +3,10 @@
 A header is a block of ``-- key: value`` lines. ``needs: view(col, ...)`` names the per-frame
 view the macro aggregates and the columns passed to it, so the call is ``name(col, ...)`` grouped
 by episode. ``negligible`` (optional) is the smallest difference from the dataset median that
-means something, so float rounding is never an outlier. When a definition changes, a new file
+means something, so float rounding is never an outlier. ``relative: dataset`` marks a metric that
+reads dataset-wide constants (ranges, gripper dimensions), recomputed whenever the dataset changes.
+``table: episode_features`` sends a vector-valued feature to episode_features instead of the
+scalar episode_metrics table. When a definition changes, a new file
 with a higher version sits beside the old one; the highest version of each name is loaded.
 """
 
@@ -34,6 +37,8 @@ class Macro:
     negligible: float  # differences smaller than this are noise: never an outlier
     path: Path
     body: str
+    relative: bool = False  # uses dataset-wide constants: recomputed whenever the dataset changes
+    table: str = "episode_metrics"  # or episode_features, for vector-valued per-episode features
 
     @property
     def call(self) -> str:
@@ -58,6 +63,8 @@ def parse(path: Path) -> Macro:
     needs = _NEEDS.match(header["needs"].replace(" ", ""))
     if not needs:
         raise CalibraError(f"{path}: 'needs' must read view(column, ...), not '{header['needs']}'")
+    if header.get("table", "episode_metrics") not in ("episode_metrics", "episode_features"):
+        raise CalibraError(f"{path}: table must be episode_metrics or episode_features")
     if header["analyzer"] not in ANALYZERS or path.parent.name != header["analyzer"]:
         raise CalibraError(f"{path}: analyzer '{header['analyzer']}' must be one of {ANALYZERS} "
                            f"and match the folder")
@@ -67,6 +74,8 @@ def parse(path: Path) -> Macro:
         args=tuple(a for a in needs.group("args").split(",") if a),
         description=header["description"], citation=header.get("citation", ""),
         negligible=float(header.get("negligible", 0)),
+        relative=header.get("relative", "").strip() == "dataset",
+        table=header.get("table", "episode_metrics"),
         path=path, body="\n".join(body_lines).strip(),
     )
 

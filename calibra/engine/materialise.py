@@ -6,6 +6,8 @@ a version bump recomputes that column for every episode, and a new episode file 
 episode only.
 """
 
+import hashlib
+import json
 from dataclasses import dataclass, field
 from itertools import groupby
 from pathlib import Path
@@ -20,7 +22,9 @@ from calibra.engine import bootstrap, catalog
 from calibra.engine import workspace as ws
 from calibra.engine.macros import Macro
 
-VERSIONS_KEY = "calibra.metric_versions"
+STATE_KEY = "calibra.materialisation"
+# The tables macros write to, by their `table:` header; episode_metrics holds scalars only.
+TABLES = ("episode_metrics", "episode_features")
 SOURCE_KEY = "_source_key"
 
 
@@ -39,11 +43,10 @@ class Materialisation:
         return self.__dict__.copy()
 
 
-def _previous(folder: Path):
-    path = folder / ws.EPISODE_METRICS_PARQUET
+def _previous(path: Path):
     if not path.exists():
         return None, {}
-    return pl.read_parquet(path), ws.read_parquet_metadata(path, VERSIONS_KEY) or {}
+    return pl.read_parquet(path), ws.read_parquet_metadata(path, STATE_KEY) or {}
 
 
 def _run_pass(con, view: str, metrics: list[Macro], episodes: list[int] | None) -> pl.DataFrame:
@@ -52,32 +55,68 @@ def _run_pass(con, view: str, metrics: list[Macro], episodes: list[int] | None) 
     return pl.from_arrow(con.sql(sql, params=params).to_arrow_table())
 
 
-def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, Macro],
+def _key(data) -> str:
+    return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, Macro], info: dict,
                 on_step=None) -> Materialisation:
-    """Bring ``episode_metrics.parquet`` and ``dataset_metrics.parquet`` up to date."""
+    """Bring every materialised table up to date: ``episode_metrics.parquet`` (scalars, with
+    ``dataset_metrics.parquet`` after it) and ``episode_features.parquet`` (vectors).
+
+    Args:
+        con: a catalog connection with the landing views defined.
+        folder: the dataset's workspace folder.
+        macros: the registry (name -> Macro).
+        info: dataset.json; a change of columns, options or fps makes every value stale.
+        on_step: called with a description of each pass.
+    """
     report = Materialisation()
     current = pl.from_arrow(pq.read_table(folder / ws.EPISODES_PARQUET, columns=["episode_index", "source_key"]))
     current = current.rename({"source_key": SOURCE_KEY})
-    previous, versions = _previous(folder)
+    # What every value depends on besides the episode's own files (which source_key covers).
+    context = _key([info["steps"]["columns"], info["options"], info["fps"], info.get("gripper_dims")])
+    constants = _key(con.sql("SELECT * FROM dataset_constants").fetchall())
+    for table in TABLES:
+        group = {n: m for n, m in macros.items() if m.table == table}
+        path = folder / f"{table}.parquet"
+        result, changed = _materialise_table(con, path, group, current, context, constants, report, on_step)
+        if table == "episode_metrics" and (changed or not (folder / ws.DATASET_METRICS_PARQUET).exists()):
+            write_dataset_metrics(folder, result, group)
+    return report
+
+
+def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.DataFrame, context: str,
+                       constants: str, report: Materialisation, on_step) -> tuple[pl.DataFrame, bool]:
+    previous, state = _previous(path)
+    if previous is not None and state.get("context") != context:
+        previous, state = None, {}  # other columns or options: nothing previous applies
+    versions = state.get("versions", {})
 
     if previous is not None:
         unchanged = current.join(previous.select("episode_index", SOURCE_KEY), on=["episode_index", SOURCE_KEY])
         kept_ids = set(unchanged["episode_index"].to_list())
-        report.dropped_episodes = previous.height - previous.join(current, on="episode_index").height
+        dropped = previous.height - previous.join(current, on="episode_index").height
     else:
-        kept_ids = set()
+        kept_ids, dropped = set(), 0
     dirty = sorted(set(current["episode_index"].to_list()) - kept_ids)
-    report.reused_episodes = len(kept_ids)
-    report.computed_episodes = len(dirty)
+    if path.stem == "episode_metrics":
+        report.reused_episodes, report.computed_episodes, report.dropped_episodes = len(kept_ids), len(dirty), dropped
+    dataset_changed = bool(dirty or dropped) or state.get("constants") != constants
+
+    def is_stale(m: Macro) -> bool:
+        return (previous is None or versions.get(m.name) != m.version or m.name not in previous.columns
+                or (m.relative and dataset_changed))
 
     result = current
+    recomputed = []
     # One pass per input view: every analyzer's metrics over the same frames share one scan.
     key = lambda m: m.view  # noqa: E731
     for view, group in groupby(sorted(macros.values(), key=key), key=key):
         group = list(group)
-        stale = [m for m in group
-                 if previous is None or versions.get(m.name) != m.version or m.name not in previous.columns]
+        stale = [m for m in group if is_stale(m)]
         fresh = [m for m in group if m not in stale]
+        recomputed += [m.name for m in stale]
         report.recomputed_columns += [m.name for m in stale]
         report.reused_columns += [m.name for m in fresh]
         if stale:
@@ -96,14 +135,12 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
                 report.passes += 1
             result = result.join(old, on="episode_index", how="left")
 
-    changed = bool(report.recomputed_columns or dirty or report.dropped_episodes or previous is None)
+    changed = bool(recomputed or dirty or dropped or previous is None)
     if changed:
-        table = result.sort("episode_index").to_arrow()
-        ws.write_parquet(folder / ws.EPISODE_METRICS_PARQUET, table,
-                         {VERSIONS_KEY: {m.name: m.version for m in macros.values()}})
-    if changed or not (folder / ws.DATASET_METRICS_PARQUET).exists():
-        write_dataset_metrics(folder, result, macros)
-    return report
+        ws.write_parquet(path, result.sort("episode_index").to_arrow(), {STATE_KEY: {
+            "versions": {m.name: m.version for m in macros.values()},
+            "context": context, "constants": constants}})
+    return result, changed
 
 
 def write_dataset_metrics(folder: Path, metrics: pl.DataFrame, macros: dict[str, Macro]) -> None:

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import duckdb
 
-from calibra.engine import catalog, landing, macros
+from calibra.engine import catalog, landing, macros, pairs
 from calibra.engine import workspace as ws
 from calibra.engine.materialise import Materialisation, materialise
 
@@ -28,12 +28,13 @@ def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
     return (
         info.get("catalog_signature") == catalog.signature(registry)
         and all((folder / name).exists() for name in
-                (ws.CATALOG_DB, ws.EPISODE_METRICS_PARQUET, ws.DATASET_METRICS_PARQUET))
+                (ws.CATALOG_DB, ws.EPISODE_METRICS_PARQUET, ws.DATASET_METRICS_PARQUET,
+                 ws.EPISODE_FEATURES_PARQUET, ws.NEAR_DUPLICATES_PARQUET))
     )
 
 
 def open_catalog(source: str, workspace=None, action_key=None, state_key=None, on_step=None,
-                 macro_dir: Path | None = None) -> Catalog:
+                 macro_dir: Path | None = None, gripper_dims=None, sigma_limit=None) -> Catalog:
     """Land (or reuse) ``source``, materialise what changed, and return its catalog.
 
     Args:
@@ -42,8 +43,9 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         action_key, state_key: the source columns to use as ``action`` and ``state``.
         on_step: called with a short description of each long step, for progress display.
         macro_dir: a macros/ folder to use instead of the shipped one.
+        gripper_dims, sigma_limit: see :func:`calibra.engine.landing.land`.
     """
-    landed = landing.land(source, workspace, action_key, state_key, on_step)
+    landed = landing.land(source, workspace, action_key, state_key, on_step, gripper_dims, sigma_limit)
     registry = macros.scan(macro_dir)
     folder, info = landed.folder, landed.info
     if landed.reused and _up_to_date(folder, info, registry):
@@ -53,7 +55,8 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     con, tmp = catalog.build_temporary(folder)
     try:
         catalog.define_landing(con, folder, info, registry)
-        report = materialise(con, folder, registry, on_step)
+        report = materialise(con, folder, registry, info, on_step)
+        pairs.write_pairs(folder)
         catalog.define_metric_views(con, folder, info)
         catalog.publish(con, tmp, folder)
     except BaseException:

@@ -42,7 +42,7 @@ def test_version_bump_recomputes_that_column_only(make_dataset, tmp_path):
     assert set(report.reused_columns) == set(macros.scan(macro_dir)) - {"jitter_cv"}
     assert report.computed_episodes == 0 and report.passes == 1
     versions = pq.read_schema(next(root.parent.glob("calibra_home/datasets/*/episode_metrics.parquet"))).metadata
-    assert b'"jitter_cv": 2' in versions[b"calibra.metric_versions"]
+    assert b'"jitter_cv": 2' in versions[b"calibra.materialisation"]
 
 
 def test_new_episode_file_computes_that_episode_only(make_dataset):
@@ -55,9 +55,12 @@ def test_new_episode_file_computes_that_episode_only(make_dataset):
     cat, report, after = _open(root)
     assert not cat.reused_landing
     assert report.computed_episodes == 1 and report.reused_episodes == 6
-    assert report.recomputed_columns == []
+    # Only the metrics that read dataset-wide constants (ranges, grippers) are recomputed whole.
+    relative = {m.name for m in macros.scan().values() if m.relative}
+    assert relative and set(report.recomputed_columns) == relative
     assert set(after) == set(before) | {6}
-    assert all(after[e] == before[e] for e in before)
+    assert all({k: v for k, v in after[e].items() if k not in relative}
+               == {k: v for k, v in before[e].items() if k not in relative} for e in before)
 
 
 def test_removed_episode_is_dropped(make_dataset):

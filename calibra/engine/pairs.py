@@ -1,0 +1,40 @@
+"""Metrics between episodes, which no per-episode macro can compute: near-duplicate pairs and each
+episode's nearest neighbour, in the standardised space of the ``action_signature`` feature."""
+
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from calibra.engine import workspace as ws
+from calibra.metrics.coverage import near_duplicate_pairs, nearest_neighbour_distances
+
+# Two episodes whose signatures differ by less than this RMS, in units of each element's standard
+# deviation over the dataset, are near-duplicates: a replayed or copied demonstration, not a new one.
+NEAR_DUPLICATE_RMS = 0.05
+FEATURE = "action_signature"
+
+
+def write_pairs(folder: Path) -> None:
+    """Write near_duplicates.parquet and episode_neighbours.parquet from episode_features."""
+    features = pq.read_table(folder / ws.EPISODE_FEATURES_PARQUET, columns=["episode_index", FEATURE])
+    ids = np.asarray(features["episode_index"].to_pylist())
+    rows = features[FEATURE].to_pylist()
+    width = max((len(r) for r in rows if r is not None), default=0)
+    matrix = np.full((len(rows), width), np.nan)
+    for i, r in enumerate(rows):
+        if r is not None and len(r) == width:
+            matrix[i] = r
+    pairs = near_duplicate_pairs(matrix, NEAR_DUPLICATE_RMS) if width else []
+    ws.write_parquet(folder / ws.NEAR_DUPLICATES_PARQUET, pa.table({
+        "episode_a": pa.array([int(ids[i]) for i, _, _ in pairs], pa.int64()),
+        "episode_b": pa.array([int(ids[j]) for _, j, _ in pairs], pa.int64()),
+        "distance": pa.array([d for _, _, d in pairs], pa.float64()),
+        "threshold": pa.array([NEAR_DUPLICATE_RMS] * len(pairs), pa.float64()),
+    }))
+    nearest = nearest_neighbour_distances(matrix) if width else np.full(len(rows), np.nan)
+    ws.write_parquet(folder / ws.EPISODE_NEIGHBOURS_PARQUET, pa.table({
+        "episode_index": pa.array(ids.tolist(), pa.int64()),
+        "nearest_distance": pa.array([None if not np.isfinite(d) else float(d) for d in nearest], pa.float64()),
+    }))

@@ -1,0 +1,5 @@
+-- episode_features: vector-valued per-episode features (action_signature: the action trajectory
+-- resampled to 32 instants, flattened), for near-duplicates and coreset selection.
+CREATE OR REPLACE VIEW episode_features AS
+SELECT * EXCLUDE (_source_key)
+FROM read_parquet({{ folder | path_literal('episode_features.parquet') }});
