@@ -19,7 +19,9 @@ from calibra.metrics.smoothness import JERK_SIGMA as DEFAULT_JERK_SIGMA
 from calibra.resources import data_dir
 
 # Views over the landing, in dependency order (DuckDB binds a view when it is created).
-LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings", "dataset_constants", "frames")
+LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings", "dataset_constants", "trajectories")
+# Views with one row per episode already: their macros are scalar, the pass has no GROUP BY.
+EPISODE_GRAIN_VIEWS = ("trajectories",)
 # Views over the materialised tables, created once they exist.
 METRIC_VIEWS = ("episode_metrics", "episode_features", "dataset_metrics", "near_duplicates", "episode_neighbours",
                 "timing", "dataset_level", "outliers", "flags")
@@ -38,6 +40,8 @@ def view_context(folder: Path, info: dict) -> dict:
         "period": 1.0 / float(info["fps"]),
         "gripper_dims": "[" + ", ".join(str(d + 1) for d in info.get("gripper_dims", [])) + "]",  # 1-based
         "jerk_sigma": float(info["options"].get("sigma_limit") or DEFAULT_JERK_SIGMA),
+        "action_dim": int(info.get("action_dim") or 0),
+        "state_dim": int(info.get("state_dim") or 0),
     }
 
 
@@ -78,8 +82,10 @@ def define_landing(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, mac
     con.unregister("macro_rows")
 
 
-def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict) -> None:
+def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict,
+                        macros: dict[str, Macro]) -> None:
     context = view_context(folder, info)
+    context["features"] = [m.name for m in macros.values() if m.table == "episode_features"]
     for view in METRIC_VIEWS:
         con.execute(render(view, **context))
 
@@ -100,6 +106,7 @@ def publish(con: duckdb.DuckDBPyConnection, tmp: Path, folder: Path) -> None:
 def prepare(con: duckdb.DuckDBPyConnection) -> duckdb.DuckDBPyConnection:
     """Register the numpy metric functions the macros call (they live in Python, not the file)."""
     udfs.register(con)
+    con.execute("SET enable_progress_bar = false")  # the CLI shows its own progress, on a TTY only
     return con
 
 

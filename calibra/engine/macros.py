@@ -5,8 +5,8 @@ view the macro aggregates and the columns passed to it, so the call is ``name(co
 by episode. ``negligible`` (optional) is the smallest difference from the dataset median that
 means something, so float rounding is never an outlier. ``relative: dataset`` marks a metric that
 reads dataset-wide constants (ranges, gripper dimensions), recomputed whenever the dataset changes.
-``table: episode_features`` sends a vector-valued feature to episode_features instead of the
-scalar episode_metrics table. When a definition changes, a new file
+``table: episode_features`` marks a vector-valued feature, shown by the episode_features view
+instead of the scalar episode_metrics view (both read episode_metrics.parquet). When a definition changes, a new file
 with a higher version sits beside the old one; the highest version of each name is loaded.
 """
 
@@ -38,7 +38,7 @@ class Macro:
     path: Path
     body: str
     relative: bool = False  # uses dataset-wide constants: recomputed whenever the dataset changes
-    table: str = "episode_metrics"  # or episode_features, for vector-valued per-episode features
+    table: str = "episode_metrics"  # the view that shows it; episode_features for vector features
 
     @property
     def call(self) -> str:

@@ -23,8 +23,8 @@ from calibra.engine import workspace as ws
 from calibra.engine.macros import Macro
 
 STATE_KEY = "calibra.materialisation"
-# The tables macros write to, by their `table:` header; episode_metrics holds scalars only.
-TABLES = ("episode_metrics", "episode_features")
+# Frames per pass over a per-episode view (trajectories): bounds the memory of its list aggregates.
+BATCH_FRAMES = 262144
 SOURCE_KEY = "_source_key"
 
 
@@ -49,10 +49,36 @@ def _previous(path: Path):
     return pl.read_parquet(path), ws.read_parquet_metadata(path, STATE_KEY) or {}
 
 
-def _run_pass(con, view: str, metrics: list[Macro], episodes: list[int] | None) -> pl.DataFrame:
-    sql = catalog.render("analyzer_pass", view=view, metrics=metrics, filtered=episodes is not None)
+def _ranges(frames: pl.DataFrame, episodes: list[int] | None, budget: int) -> list[tuple[int, int]]:
+    """Contiguous (first, last) episode ranges of about ``budget`` frames each."""
+    if episodes is not None:
+        frames = frames.filter(pl.col("episode_index").is_in(episodes))
+    ids, counts = frames["episode_index"].to_list(), frames["n_frames"].to_list()
+    ranges, start, total = [], None, 0
+    for ep, n in zip(ids, counts, strict=True):
+        if start is None:
+            start = ep
+        total += n
+        if total >= budget:
+            ranges.append((start, ep))
+            start, total = None, 0
+    if start is not None:
+        ranges.append((start, ids[-1]))
+    return ranges
+
+
+def _run_pass(con, view: str, metrics: list[Macro], episodes: list[int] | None,
+              frames: pl.DataFrame) -> pl.DataFrame:
+    per_episode = view in catalog.EPISODE_GRAIN_VIEWS
+    sql = catalog.render("analyzer_pass", view=view, metrics=metrics, filtered=episodes is not None,
+                         grouped=not per_episode, ranged=per_episode)
     params = {"episodes": episodes} if episodes is not None else {}
-    return pl.from_arrow(con.sql(sql, params=params).to_arrow_table())
+    if not per_episode:
+        return pl.from_arrow(con.sql(sql, params=params).to_arrow_table())
+    parts = [pl.from_arrow(con.sql(sql, params={**params, "first": a, "last": b}).to_arrow_table())
+             for a, b in _ranges(frames, episodes, BATCH_FRAMES)]
+    return pl.concat(parts, how="vertical_relaxed") if parts else pl.from_arrow(
+        con.sql(sql, params={**params, "first": 0, "last": -1}).to_arrow_table())
 
 
 def _key(data) -> str:
@@ -61,8 +87,9 @@ def _key(data) -> str:
 
 def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, Macro], info: dict,
                 on_step=None) -> Materialisation:
-    """Bring every materialised table up to date: ``episode_metrics.parquet`` (scalars, with
-    ``dataset_metrics.parquet`` after it) and ``episode_features.parquet`` (vectors).
+    """Bring ``episode_metrics.parquet`` up to date, then ``dataset_metrics.parquet``. The file
+    holds every macro's column, scalars and vector features alike, so each view is scanned once;
+    the episode_metrics and episode_features views show the two kinds apart.
 
     Args:
         con: a catalog connection with the landing views defined.
@@ -72,22 +99,22 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
         on_step: called with a description of each pass.
     """
     report = Materialisation()
-    current = pl.from_arrow(pq.read_table(folder / ws.EPISODES_PARQUET, columns=["episode_index", "source_key"]))
-    current = current.rename({"source_key": SOURCE_KEY})
+    episodes = pl.from_arrow(pq.read_table(folder / ws.EPISODES_PARQUET,
+                                           columns=["episode_index", "source_key", "n_frames"]))
+    current = episodes.select("episode_index", pl.col("source_key").alias(SOURCE_KEY))
+    frames = episodes.select("episode_index", "n_frames").sort("episode_index")
     # What every value depends on besides the episode's own files (which source_key covers).
     context = _key([info["steps"]["columns"], info["options"], info["fps"], info.get("gripper_dims")])
     constants = _key(con.sql("SELECT * FROM dataset_constants").fetchall())
-    for table in TABLES:
-        group = {n: m for n, m in macros.items() if m.table == table}
-        path = folder / f"{table}.parquet"
-        result, changed = _materialise_table(con, path, group, current, context, constants, report, on_step)
-        if table == "episode_metrics" and (changed or not (folder / ws.DATASET_METRICS_PARQUET).exists()):
-            write_dataset_metrics(folder, result, group)
+    path = folder / ws.EPISODE_METRICS_PARQUET
+    result, changed = _materialise_table(con, path, macros, current, frames, context, constants, report, on_step)
+    if changed or not (folder / ws.DATASET_METRICS_PARQUET).exists():
+        write_dataset_metrics(folder, result, {n: m for n, m in macros.items() if m.table == "episode_metrics"})
     return report
 
 
-def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.DataFrame, context: str,
-                       constants: str, report: Materialisation, on_step) -> tuple[pl.DataFrame, bool]:
+def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.DataFrame, frames: pl.DataFrame,
+                       context: str, constants: str, report: Materialisation, on_step) -> tuple[pl.DataFrame, bool]:
     previous, state = _previous(path)
     if previous is not None and state.get("context") != context:
         previous, state = None, {}  # other columns or options: nothing previous applies
@@ -100,8 +127,7 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
     else:
         kept_ids, dropped = set(), 0
     dirty = sorted(set(current["episode_index"].to_list()) - kept_ids)
-    if path.stem == "episode_metrics":
-        report.reused_episodes, report.computed_episodes, report.dropped_episodes = len(kept_ids), len(dirty), dropped
+    report.reused_episodes, report.computed_episodes, report.dropped_episodes = len(kept_ids), len(dirty), dropped
     dataset_changed = bool(dirty or dropped) or state.get("constants") != constants
 
     def is_stale(m: Macro) -> bool:
@@ -122,7 +148,7 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
         if stale:
             if on_step:
                 on_step(f"{view}: computing {', '.join(m.name for m in stale)} for every episode")
-            result = result.join(_run_pass(con, view, stale, None), on="episode_index", how="left")
+            result = result.join(_run_pass(con, view, stale, None, frames), on="episode_index", how="left")
             report.passes += 1
         if fresh:
             old = previous.filter(pl.col("episode_index").is_in(list(kept_ids))).select(
@@ -130,7 +156,7 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
             if dirty:
                 if on_step:
                     on_step(f"{view}: computing {len(dirty)} new or changed episodes")
-                new = _run_pass(con, view, fresh, dirty)
+                new = _run_pass(con, view, fresh, dirty, frames)
                 old = pl.concat([old, new.cast(old.schema)], how="vertical_relaxed")
                 report.passes += 1
             result = result.join(old, on="episode_index", how="left")

@@ -29,7 +29,7 @@ def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
         info.get("catalog_signature") == catalog.signature(registry)
         and all((folder / name).exists() for name in
                 (ws.CATALOG_DB, ws.EPISODE_METRICS_PARQUET, ws.DATASET_METRICS_PARQUET,
-                 ws.EPISODE_FEATURES_PARQUET, ws.NEAR_DUPLICATES_PARQUET))
+                 ws.NEAR_DUPLICATES_PARQUET))
     )
 
 
@@ -57,7 +57,7 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         catalog.define_landing(con, folder, info, registry)
         report = materialise(con, folder, registry, info, on_step)
         pairs.write_pairs(folder)
-        catalog.define_metric_views(con, folder, info)
+        catalog.define_metric_views(con, folder, info, registry)
         catalog.publish(con, tmp, folder)
     except BaseException:
         con.close()

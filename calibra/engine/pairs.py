@@ -17,8 +17,8 @@ FEATURE = "action_signature"
 
 
 def write_pairs(folder: Path) -> None:
-    """Write near_duplicates.parquet and episode_neighbours.parquet from episode_features."""
-    features = pq.read_table(folder / ws.EPISODE_FEATURES_PARQUET, columns=["episode_index", FEATURE])
+    """Write near_duplicates.parquet and episode_neighbours.parquet from the signature feature."""
+    features = pq.read_table(folder / ws.EPISODE_METRICS_PARQUET, columns=["episode_index", FEATURE])
     ids = np.asarray(features["episode_index"].to_pylist())
     rows = features[FEATURE].to_pylist()
     width = max((len(r) for r in rows if r is not None), default=0)

@@ -3,73 +3,98 @@ commands pinned at their limits."""
 
 import numpy as np
 
+from calibra.metrics import segments as sg
 from calibra.metrics.kinematics import MOVING_FRACTION, as_2d, moving_mask, speed
+from calibra.metrics.segments import Batch
 
 # A command sitting at its episode extreme for this many identical frames in a row is pinned.
 CLIP_RUN = 3
 
 
 def compute_nan_count(x) -> int:
-    """Number of NaN or infinite values."""
+    """Number of NaN or infinite values (the nan_count macro, per vector)."""
     return int(np.size(x) - np.count_nonzero(np.isfinite(np.asarray(x, dtype=np.float64))))
+
+
+def zero_variance_dims_batch(b: Batch) -> np.ndarray:
+    high, low = sg.reduce(np.fmax, b.x, b.seg, b.n), sg.reduce(np.fmin, b.x, b.seg, b.n)
+    out = np.sum(high == low, axis=1).astype(float)
+    out[sg.counts(b.seg, b.n) == 0] = np.nan
+    return out
 
 
 def compute_zero_variance_dims(x) -> int:
     """Number of dimensions that never change over the episode."""
-    x = as_2d(x)
-    return int(np.sum(np.nanmax(x, axis=0) == np.nanmin(x, axis=0))) if x.size else 0
+    return int(zero_variance_dims_batch(Batch.one(x))[0])
+
+
+def frozen_state_fraction_batch(actions: Batch, states: np.ndarray) -> np.ndarray:
+    da, sd = sg.diff(actions.x, actions.seg)
+    ds, _ = sg.diff(states, actions.seg)
+    moving = moving_mask(speed(da), sd, actions.n)
+    repeats = np.all(ds == 0, axis=1) & moving
+    n_moving = sg.total(moving.astype(float), sd, actions.n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(n_moving > 0, sg.total(repeats.astype(float), sd, actions.n) / n_moving, 0.0)
+    out[sg.counts(actions.seg, actions.n) < 3] = np.nan
+    return out
 
 
 def compute_frozen_state_fraction(action, state) -> float:
     """Fraction of moving frames (by the action) whose whole state vector repeats the previous
     frame's exactly: a sensor stream that stopped updating while the robot was commanded."""
-    a, s = as_2d(action), as_2d(state)
-    if a.shape[0] < 3:
-        return float("nan")
-    moving = moving_mask(speed(np.diff(a, axis=0)))
-    repeats = np.all(np.diff(s, axis=0) == 0, axis=1)
-    return float(np.mean(repeats[moving])) if moving.any() else 0.0
+    return float(frozen_state_fraction_batch(Batch.one(action), as_2d(state))[0])
+
+
+def stuck_joint_fraction_batch(actions: Batch, states: np.ndarray) -> np.ndarray:
+    width = min(actions.x.shape[1], states.shape[1])
+    da, sd = sg.diff(actions.x[:, :width], actions.seg)
+    ds, _ = sg.diff(states[:, :width], actions.seg)
+    da = np.abs(da)
+    p95 = sg.quantile(da, sd, actions.n, 0.95)  # (n, width)
+    with np.errstate(invalid="ignore"):
+        commanded = (da >= MOVING_FRACTION * p95[sd]) & (p95[sd] > 0)
+    n_commanded = sg.total(commanded.astype(float), sd, actions.n)
+    stuck = sg.total((commanded & (ds == 0)).astype(float), sd, actions.n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fraction = np.where(n_commanded >= 3, stuck / n_commanded, 0.0)
+    out = fraction.max(axis=1, initial=0.0)
+    out[(sg.counts(actions.seg, actions.n) < 3) | (width == 0)] = np.nan
+    return out
 
 
 def compute_stuck_joint_fraction(action, state) -> float:
-    """For the worst joint: the fraction of frames in which the joint is commanded to move but its
-    state does not change at all. Joints are the dimensions action and state share."""
-    a, s = as_2d(action), as_2d(state)
-    width = min(a.shape[1], s.shape[1])
-    if a.shape[0] < 3 or width == 0:
-        return float("nan")
-    da, ds = np.abs(np.diff(a[:, :width], axis=0)), np.diff(s[:, :width], axis=0)
-    worst = 0.0
-    for d in range(width):
-        p95 = np.percentile(da[:, d], 95)
-        if not np.isfinite(p95) or p95 <= 0:
-            continue
-        commanded = da[:, d] >= MOVING_FRACTION * p95
-        if commanded.sum() >= 3:
-            worst = max(worst, float(np.mean(ds[commanded, d] == 0)))
-    return worst
+    """For the worst joint: the fraction of frames in which the joint is commanded to move
+    (|da| >= 5% of its 95th percentile) but its state does not change at all. Joints are the
+    dimensions action and state share."""
+    return float(stuck_joint_fraction_batch(Batch.one(action), as_2d(state))[0])
+
+
+def clipping_fraction_batch(b: Batch, exclude_dims=()) -> np.ndarray:
+    keep = [d for d in range(b.x.shape[1]) if d not in set(exclude_dims)]
+    n, seg = b.n, b.seg
+    if not keep:
+        return np.full(n, np.nan)
+    x = b.x[:, keep]
+    high, low = sg.reduce(np.fmax, x, seg, n), sg.reduce(np.fmin, x, seg, n)
+    at_limit = ((x == high[seg]) | (x == low[seg])) & (high[seg] > low[seg])  # a dead dimension is not clipping
+    # same[i]: frame i repeats frame i-1 at a limit, in one episode. CLIP_RUN identical frames are
+    # CLIP_RUN - 1 consecutive such repeats; every frame of such a window is pinned.
+    same = np.zeros_like(at_limit)
+    same[1:] = at_limit[1:] & at_limit[:-1] & (x[1:] == x[:-1]) & (seg[1:] == seg[:-1])[:, None]
+    window = CLIP_RUN - 1
+    pinned = np.zeros_like(at_limit)
+    if same.shape[0] >= window:
+        full = np.lib.stride_tricks.sliding_window_view(same, window, axis=0).all(axis=-1)
+        for offset in range(-1, window):  # a window starting at repeat i covers frames i-1 .. i+window-1
+            lo = max(0, -offset)
+            pinned[lo + offset: lo + offset + full.shape[0] - lo] |= full[lo:]
+    out = sg.mean(pinned.any(axis=1).astype(float), seg, n)
+    out[sg.counts(seg, n) < CLIP_RUN] = np.nan
+    return out
 
 
 def compute_clipping_fraction(x, exclude_dims=()) -> float:
     """Fraction of frames in which some dimension (grippers excluded) sits exactly at its episode
     minimum or maximum for CLIP_RUN or more identical frames: a command saturated at its limit."""
-    x = as_2d(x)
-    keep = [d for d in range(x.shape[1]) if d not in set(exclude_dims)]
-    if x.shape[0] < CLIP_RUN or not keep:
-        return float("nan")
-    x = x[:, keep]
-    at_limit = (x == np.nanmax(x, axis=0)) | (x == np.nanmin(x, axis=0))
-    at_limit &= (np.nanmax(x, axis=0) > np.nanmin(x, axis=0))  # a dead dimension is not clipping
-    # same[i]: frame i repeats frame i-1 at a limit. CLIP_RUN identical frames are CLIP_RUN - 1
-    # consecutive such repeats; mark every frame of each window that holds them.
-    same = np.zeros_like(at_limit)
-    same[1:] = at_limit[1:] & at_limit[:-1] & (x[1:] == x[:-1])
-    window = CLIP_RUN - 1
-    if same.shape[0] < window:
-        return 0.0
-    full = np.lib.stride_tricks.sliding_window_view(same, window, axis=0).all(axis=-1)
-    pinned = np.zeros_like(at_limit)
-    for offset in range(-1, window):  # a window starting at repeat i covers frames i-1 .. i+window-1
-        lo = max(0, -offset)
-        pinned[lo + offset: lo + offset + full.shape[0] - lo] |= full[lo:]
-    return float(np.mean(pinned.any(axis=1)))
+    return float(clipping_fraction_batch(Batch.one(x), exclude_dims)[0])

@@ -1,146 +1,218 @@
 """The numpy definitions registered as vectorised DuckDB functions (``calibra_*``), which the
-macros call on each episode's trajectory, aggregated with ``list(... ORDER BY frame_index)``.
+macros call on the ``trajectories`` view: one row per episode, its frames as lists.
 
-Each function receives one Arrow batch of episodes and returns one value per episode; an episode
-whose value cannot be defined (too short, non-finite, ragged vectors) gets NULL.
+Each function receives one Arrow batch of episodes, stacks their frames into a segments.Batch
+(zero-copy where the batch is uniform) and runs the metric's ``*_batch`` definition over all of
+them at once. An episode whose value cannot be defined (too short, non-finite, NULL, or vectors
+of another width than the batch's) gets NULL.
 """
-
-import math
 
 import duckdb
 import numpy as np
 import pyarrow as pa
 
 from calibra.metrics import coverage, integrity, smoothness, task_structure, temporal
-from calibra.metrics.kinematics import velocity
+from calibra.metrics import segments as sg
+from calibra.metrics.segments import Batch
 
 
-def _matrix(batch: pa.ListArray, i: int) -> np.ndarray | None:
-    """Row ``i`` of a LIST(FLOAT[]) batch as a (T, D) array; None for NULL or ragged rows."""
-    if not batch[i].is_valid:
-        return None
-    rows = batch[i].values  # the episode's frames, each a list of floats
-    if len(rows) == 0:
-        return np.empty((0, 0))
-    offsets = rows.offsets.to_numpy()
-    widths = np.diff(offsets)
-    if widths.min() != widths.max():
-        return None
-    flat = rows.values.slice(offsets[0], offsets[-1] - offsets[0])
-    values = flat.to_numpy(zero_copy_only=False).astype(np.float64)
-    return values.reshape(len(rows), widths[0])
+# Frames per chunk of computation: about 7 MB per float64 column block of 14 dimensions.
+CHUNK_FRAMES = 65536
 
 
-def _vector(batch: pa.Array, i: int) -> np.ndarray | None:
-    if not batch[i].is_valid:
-        return None
-    return batch[i].values.to_numpy(zero_copy_only=False).astype(np.float64)
+def _plain(arr):
+    if isinstance(arr, pa.ChunkedArray):
+        return arr.chunk(0) if arr.num_chunks == 1 else arr.combine_chunks()  # combining copies
+    return arr
 
 
-def _scalar(batch: pa.Array, i: int):
-    return batch[i].as_py()
+class Episodes:
+    """One Arrow batch of trajectories: which rows are usable, decoded a chunk of rows at a time.
 
+    Nothing is converted up front: each chunk's frames are sliced out of the Arrow buffers and
+    turned into float64 only when that chunk is computed, so no temporary is ever dataset-sized.
+    """
 
-def _finite(value):
-    if value is None:
-        return None
-    value = float(value)
-    return value if math.isfinite(value) else None
+    def __init__(self, timestamps, *matrices):
+        self.size = len(timestamps)
+        ts = _plain(timestamps)
+        self.t_off = ts.offsets.to_numpy()
+        self.t_flat = ts.values.to_numpy(zero_copy_only=False)
+        valid = ts.is_valid().to_numpy(zero_copy_only=False).copy()
+        lengths = np.diff(self.t_off)
+        self.parts = []
+        for m in (_plain(m) for m in matrices):
+            valid &= m.is_valid().to_numpy(zero_copy_only=False)
+            outer = m.offsets.to_numpy()
+            inner = m.values.offsets.to_numpy()
+            widths = np.diff(inner)
+            # the batch's width: the most common one; rows with frames of another width are unusable
+            width = int(np.bincount(widths).argmax()) if widths.size else 0
+            odd = np.flatnonzero(widths != width)
+            if odd.size:
+                valid[np.unique(np.searchsorted(outer, odd, side="right") - 1)] = False
+            valid &= np.diff(outer) == lengths
+            self.parts.append((outer, inner, m.values.values.to_numpy(zero_copy_only=False), width, odd.size == 0))
+        self.valid = valid
+        self.n = int(valid.sum())
 
+    def _matrix(self, i: int, r0: int, r1: int, frames: np.ndarray) -> np.ndarray:
+        outer, inner, flat, width, uniform = self.parts[i]
+        f0, f1 = outer[r0], outer[r1]
+        if uniform:
+            x = flat[inner[f0]: inner[f1]].reshape(-1, width)
+        else:
+            x = flat[inner[f0:f1][:, None] + np.arange(width)]
+        return sg.rows(x, frames).astype(np.float64)
 
-def _vectorised(compute, decoders, returns: str):
-    """An Arrow UDF applying ``compute`` to each episode's decoded arguments."""
-
-    is_list = returns.endswith("[]")
-    arrow_type = pa.list_(pa.float64()) if is_list else pa.float64()
-
-    def udf(*batches):
+    def per_chunk(self, compute, max_frames: int = CHUNK_FRAMES) -> np.ndarray:
+        """``compute(batch, other_matrices)`` over runs of rows of at most ``max_frames`` frames
+        (one episode may exceed it), for the usable rows, concatenated in row order."""
         out = []
-        for i in range(len(batches[0])):
-            args = [decode(b, i) for decode, b in zip(decoders, batches, strict=True)]
-            if any(a is None for a in args):
-                out.append(None)
-                continue
-            try:
-                value = compute(*args)
-            except (ValueError, FloatingPointError, np.linalg.LinAlgError):
-                value = None
-            if is_list:
-                out.append(None if value is None or not np.all(np.isfinite(value)) else value.tolist())
-            else:
-                out.append(_finite(value))
-        return pa.array(out, type=arrow_type)
+        r0 = 0
+        while r0 < self.size:
+            r1 = max(r0 + 1, int(np.searchsorted(self.t_off, self.t_off[r0] + max_frames, side="right")) - 1)
+            r1 = min(r1, self.size)
+            rows = np.flatnonzero(self.valid[r0:r1]) + r0
+            if rows.size:
+                lengths = np.diff(self.t_off)[r0:r1]
+                frames = np.repeat(self.valid[r0:r1], lengths)
+                t = self.t_flat[self.t_off[r0]: self.t_off[r1]][frames].astype(np.float64)
+                seg = np.repeat(np.arange(rows.size), lengths[rows - r0])
+                mats = [self._matrix(i, r0, r1, frames) for i in range(len(self.parts))]
+                out.append(np.asarray(compute(Batch(t, mats[0], seg, rows.size), mats[1:])))
+            r0 = r1
+        return np.concatenate(out) if out else np.empty((0,))
 
-    # DuckDB reads the arity from the signature, so give the UDF exactly one name per argument.
-    arity = {
-        1: lambda a: udf(a),
-        2: lambda a, b: udf(a, b),
-        3: lambda a, b, c: udf(a, b, c),
-        4: lambda a, b, c, d: udf(a, b, c, d),
-    }
-    return arity[len(decoders)]
-
-
-M, V, S = _matrix, _vector, _scalar
-TRAJ, LIST, INTS = "FLOAT[][]", "DOUBLE[]", "INTEGER[]"
+    def scatter(self, values: np.ndarray, dtype=pa.float64()) -> pa.Array:
+        """Per-usable-episode ``values`` back to the batch's rows, NULL elsewhere."""
+        if pa.types.is_list(dtype):
+            out = [None] * self.size
+            for row, v in zip(np.flatnonzero(self.valid), values, strict=True):
+                out[row] = None if not np.all(np.isfinite(v)) else v.tolist()
+            return pa.array(out, type=dtype)
+        full = np.full(self.size, np.nan)
+        full[self.valid] = values
+        return pa.array(full, type=dtype, mask=~np.isfinite(full))
 
 
-def _columns(x: np.ndarray, dims) -> list[int]:
-    return [int(d) - 1 for d in dims if 0 < int(d) <= x.shape[1]]  # SQL lists are 1-based
+def _constant(arr, i=0):
+    value = _plain(arr)[i].as_py() if len(arr) else None
+    return value
 
 
-def ldlj(t, x):
-    v, tv = velocity(x, t)
-    return smoothness.compute_ldlj(v, timestamps=tv)
+def _columns(dims, width) -> list[int]:
+    """0-based columns from 1-based SQL dimension numbers that exist at this width."""
+    return [int(d) - 1 for d in (dims or []) if 0 < int(d) <= width]  # SQL lists are 1-based
 
 
-def sparc(t, x):
-    v, tv = velocity(x, t)
-    return smoothness.compute_sparc(v, timestamps=tv)
+def _motion(metric):
+    """A metric of the velocity profile, given the commands."""
+    def run(b: Batch):
+        v, tv, sv = sg.derivative(b.x, b.t, b.seg)
+        return metric(Batch(tv, v, sv, b.n))
+    return run
 
 
-def clipping_fraction(x, grippers):
-    return integrity.compute_clipping_fraction(x, exclude_dims=_columns(x, grippers))
+class Constants:
+    """The dataset_constants row, as the fused function receives it."""
+
+    def __init__(self, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high):
+        self.fps = float(_constant(fps) or 0)
+        self.jerk_sigma = float(_constant(jerk_sigma) or smoothness.JERK_SIGMA)
+        self.grippers = _constant(gripper_dims) or []
+        self.action_low, self.action_high = _constant(action_low), _constant(action_high)
+        self.state_low, self.state_high = _constant(state_low), _constant(state_high)
 
 
-def grasp_events(x, grippers, low, high):
-    cols = _columns(x, grippers)
-    if not cols:
-        return None
-    return task_structure.compute_grasp_events(x[:, cols], low[cols], high[cols])
+def _entropy(b: Batch, low, high):
+    if low is None or len(low) != b.x.shape[1]:
+        return np.full(b.n, np.nan)
+    return coverage.entropy_batch(b, low, high)
 
 
-# name -> (function of the decoded arguments, decoders, SQL parameter types, SQL return type)
+def _grasp_events(b: Batch, k: Constants):
+    cols = _columns(k.grippers, b.x.shape[1])
+    if not cols or k.action_low is None or len(k.action_low) != b.x.shape[1]:
+        return np.full(b.n, np.nan)
+    lo, hi = np.asarray(k.action_low)[cols], np.asarray(k.action_high)[cols]
+    return task_structure.grasp_events_batch(b.with_x(b.x[:, cols]), lo, hi)
+
+
+# field -> function of (actions Batch, constants); the actions' own metrics.
+ACTION_METRICS = {
+    "ldlj": lambda b, k: _motion(smoothness.ldlj_batch)(b),
+    "sparc": lambda b, k: _motion(smoothness.sparc_batch)(b),
+    "jerk_spike_rate": lambda b, k: smoothness.jerk_spike_rate_batch(b, k.jerk_sigma),
+    "vel_disc_rate": lambda b, k: smoothness.vel_disc_rate_batch(b),
+    "static_fraction": lambda b, k: temporal.static_fraction_batch(b),
+    "implied_dropout_rate": lambda b, k: temporal.implied_dropout_rate_batch(b),
+    "zero_variance_dims": lambda b, k: integrity.zero_variance_dims_batch(b),
+    "clipping_fraction": lambda b, k: integrity.clipping_fraction_batch(b, _columns(k.grippers, b.x.shape[1])),
+    "action_entropy_bits_per_dim": lambda b, k: _entropy(b, k.action_low, k.action_high),
+    "pca_top2_variance": lambda b, k: coverage.pca_top2_variance_batch(b),
+    "grasp_events": _grasp_events,
+}
+# field -> function of (actions Batch, states (N, D), constants); metrics of the pair.
+PAIR_METRICS = {
+    "action_state_divergence": lambda b, s, k: smoothness.action_state_divergence_batch(b, s),
+    "action_obs_lag": lambda b, s, k: temporal.action_obs_lag_batch(b, s, k.fps),
+    "frozen_state_fraction": lambda b, s, k: integrity.frozen_state_fraction_batch(b, s),
+    "stuck_joint_fraction": lambda b, s, k: integrity.stuck_joint_fraction_batch(b, s),
+}
+# field -> function of (states Batch, constants).
+STATE_METRICS = {
+    "state_entropy_bits_per_dim": lambda b, k: _entropy(b, k.state_low, k.state_high),
+}
+SIGNATURE = "action_signature"
+
+RESULT_TYPE = pa.struct([(name, pa.float64()) for name in (*ACTION_METRICS, *PAIR_METRICS, *STATE_METRICS)]
+                        + [(SIGNATURE, pa.list_(pa.float64()))])
+
+
+def trajectory_metrics(timestamps, actions, states, fps, jerk_sigma, gripper_dims,
+                       action_low, action_high, state_low, state_high):
+    """Every trajectory metric of a batch of episodes, as one struct per episode.
+
+    One function for all of them, so DuckDB converts each batch of trajectories to Arrow once; the
+    macros each read their field, and DuckDB evaluates the shared call once per batch.
+    """
+    k = Constants(fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)
+    fields = {}
+    acts = Episodes(timestamps, actions)
+    for name, metric in ACTION_METRICS.items():
+        fields[name] = acts.scatter(acts.per_chunk(lambda b, _, metric=metric: metric(b, k)))
+    signatures = acts.per_chunk(lambda b, _: coverage.signature_batch(b))
+    fields[SIGNATURE] = acts.scatter(signatures.reshape(acts.n, -1) if acts.n else signatures,
+                                     pa.list_(pa.float64()))
+    pair = Episodes(timestamps, actions, states)
+    for name, metric in PAIR_METRICS.items():
+        fields[name] = pair.scatter(pair.per_chunk(lambda b, rest, metric=metric: metric(b, rest[0], k)))
+    sts = Episodes(timestamps, states)
+    for name, metric in STATE_METRICS.items():
+        fields[name] = sts.scatter(sts.per_chunk(lambda b, _, metric=metric: metric(b, k)))
+    return pa.StructArray.from_arrays([fields[f.name] for f in RESULT_TYPE], fields=list(RESULT_TYPE))
+
+
+def _sql_type(t: pa.DataType) -> str:
+    return "DOUBLE[]" if pa.types.is_list(t) else "DOUBLE"
+
+
 FUNCTIONS = {
-    "calibra_ldlj": (ldlj, (V, M), [LIST, TRAJ], "DOUBLE"),
-    "calibra_sparc": (sparc, (V, M), [LIST, TRAJ], "DOUBLE"),
-    "calibra_jerk_spike_rate": (lambda t, x, sigma: smoothness.compute_jerk_spike_rate(x, t, sigma),
-                                (V, M, S), [LIST, TRAJ, "DOUBLE"], "DOUBLE"),
-    "calibra_vel_disc_rate": (lambda t, x: smoothness.compute_velocity_discontinuity_rate(x, t),
-                              (V, M), [LIST, TRAJ], "DOUBLE"),
-    "calibra_action_state_divergence": (smoothness.compute_action_state_divergence, (M, M), [TRAJ, TRAJ],
-                                        "DOUBLE"),
-    "calibra_static_fraction": (lambda t, x: temporal.compute_static_fraction(x, t), (V, M), [LIST, TRAJ],
-                                "DOUBLE"),
-    "calibra_implied_dropout_rate": (temporal.compute_implied_dropout_rate, (M,), [TRAJ], "DOUBLE"),
-    "calibra_action_obs_lag": (temporal.compute_action_obs_lag, (M, M, S), [TRAJ, TRAJ, "DOUBLE"], "DOUBLE"),
-    "calibra_zero_variance_dims": (integrity.compute_zero_variance_dims, (M,), [TRAJ], "DOUBLE"),
-    "calibra_frozen_state_fraction": (integrity.compute_frozen_state_fraction, (M, M), [TRAJ, TRAJ], "DOUBLE"),
-    "calibra_stuck_joint_fraction": (integrity.compute_stuck_joint_fraction, (M, M), [TRAJ, TRAJ], "DOUBLE"),
-    "calibra_clipping_fraction": (clipping_fraction, (M, V), [TRAJ, INTS], "DOUBLE"),
-    "calibra_entropy": (coverage.compute_action_entropy, (M, V, V), [TRAJ, LIST, LIST], "DOUBLE"),
-    "calibra_pca_top2_variance": (coverage.compute_pca_top2_variance, (M,), [TRAJ], "DOUBLE"),
-    "calibra_grasp_events": (grasp_events, (M, V, V, V), [TRAJ, INTS, LIST, LIST], "DOUBLE"),
-    "calibra_signature": (coverage.compute_signature, (M,), [TRAJ], "DOUBLE[]"),
+    "calibra_trajectory_metrics": (
+        trajectory_metrics,
+        ["DOUBLE[]", "FLOAT[][]", "FLOAT[][]", "DOUBLE", "DOUBLE", "INTEGER[]",
+         "DOUBLE[]", "DOUBLE[]", "DOUBLE[]", "DOUBLE[]"],
+        "STRUCT(" + ", ".join(f'"{f.name}" {_sql_type(f.type)}' for f in RESULT_TYPE) + ")",
+    ),
 }
 
 
 def register(con: duckdb.DuckDBPyConnection) -> None:
-    """Register every ``calibra_*`` function on ``con`` (a connection prepares itself with this)."""
-    for name, (compute, decoders, params, returns) in FUNCTIONS.items():
+    """Register the ``calibra_*`` functions on ``con`` (a connection prepares itself with this)."""
+    for name, (function, params, returns) in FUNCTIONS.items():
         try:
             con.remove_function(name)
         except duckdb.Error:
             pass
-        con.create_function(name, _vectorised(compute, decoders, returns), params, returns, type="arrow",
-                            null_handling="special")
+        con.create_function(name, function, params, returns, type="arrow", null_handling="special")

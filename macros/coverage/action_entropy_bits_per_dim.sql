@@ -4,11 +4,12 @@
 -- grain: episode
 -- unit: bits
 -- better: higher
--- needs: frames(action, frame_index, action_low, action_high)
+-- needs: trajectories(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)
 -- description: Shannon entropy of a 32-bin histogram per action dimension over the dataset's range of that dimension, averaged over dimensions (0 to 5 bits).
 -- citation: Shannon 1948; state-visitation entropy as a coverage measure (Hazan et al. 2019, ICML)
 -- negligible: 0.1
 -- relative: dataset
--- usage: action_entropy_bits_per_dim(action, frame_index, action_low, action_high)
-CREATE OR REPLACE MACRO action_entropy_bits_per_dim(action, frame_index, action_low, action_high) AS
-    calibra_entropy(list(action ORDER BY frame_index), any_value(action_low), any_value(action_high));  -- bins span the whole dataset's range, so episodes compare
+-- usage: action_entropy_bits_per_dim(...) over the trajectories view (calibra.metrics.udfs)
+CREATE OR REPLACE MACRO action_entropy_bits_per_dim(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high) AS
+    (calibra_trajectory_metrics(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)).action_entropy_bits_per_dim;
+    -- bins span the whole dataset's range, so episodes compare

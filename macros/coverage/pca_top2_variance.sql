@@ -4,10 +4,11 @@
 -- grain: episode
 -- unit: fraction of variance
 -- better: none
--- needs: frames(action, frame_index)
+-- needs: trajectories(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)
 -- description: Share of the episode's (standardised) action variance in its first two principal components.
 -- citation: principal component analysis (Pearson 1901; Jolliffe 2002)
 -- negligible: 0.05
--- usage: pca_top2_variance(action, frame_index)
-CREATE OR REPLACE MACRO pca_top2_variance(action, frame_index) AS
-    calibra_pca_top2_variance(list(action ORDER BY frame_index));  -- numpy: calibra.metrics.compute_pca_top2_variance
+-- usage: pca_top2_variance(...) over the trajectories view (calibra.metrics.udfs)
+CREATE OR REPLACE MACRO pca_top2_variance(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high) AS
+    (calibra_trajectory_metrics(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)).pca_top2_variance;
+    -- numpy: calibra.metrics.compute_pca_top2_variance

@@ -4,7 +4,7 @@
 -- grain: episode
 -- unit: count of values
 -- better: lower
--- needs: frames(action, state)
+-- needs: step_intervals(action, state)
 -- description: Number of NaN or infinite values in the episode's action and state vectors.
 -- citation: IEEE 754 non-finite values; LeRobot training fails on NaN in normalisation stats
 -- usage: nan_count(action, state)

@@ -4,10 +4,11 @@
 -- grain: episode
 -- unit: dimensions
 -- better: lower
--- needs: frames(action, frame_index)
+-- needs: trajectories(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)
 -- description: Number of action dimensions that never change during the episode (dead or unused joints).
 -- citation: constant-feature check, e.g. scikit-learn VarianceThreshold(0)
 -- negligible: 0.5
--- usage: zero_variance_dims(action, frame_index)
-CREATE OR REPLACE MACRO zero_variance_dims(action, frame_index) AS
-    calibra_zero_variance_dims(list(action ORDER BY frame_index));  -- numpy: calibra.metrics.compute_zero_variance_dims
+-- usage: zero_variance_dims(...) over the trajectories view (calibra.metrics.udfs)
+CREATE OR REPLACE MACRO zero_variance_dims(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high) AS
+    (calibra_trajectory_metrics(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)).zero_variance_dims;
+    -- numpy: calibra.metrics.compute_zero_variance_dims

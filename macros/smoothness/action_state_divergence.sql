@@ -4,10 +4,11 @@
 -- grain: episode
 -- unit: ratio (dimensionless)
 -- better: lower
--- needs: frames(action, state, frame_index)
+-- needs: trajectories(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)
 -- description: Mean |a - s| over mean |s - mean(s)|: how far the state strays from the command relative to how far it moves. NULL when widths differ.
 -- citation: tracking error normalised by motion amplitude (normalised RMS tracking error, control engineering)
 -- negligible: 0.05
--- usage: action_state_divergence(action, state, frame_index)
-CREATE OR REPLACE MACRO action_state_divergence(action, state, frame_index) AS
-    calibra_action_state_divergence(list(action ORDER BY frame_index), list(state ORDER BY frame_index));  -- numpy: calibra.metrics.compute_action_state_divergence
+-- usage: action_state_divergence(...) over the trajectories view (calibra.metrics.udfs)
+CREATE OR REPLACE MACRO action_state_divergence(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high) AS
+    (calibra_trajectory_metrics(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)).action_state_divergence;
+    -- numpy: calibra.metrics.compute_action_state_divergence

@@ -4,10 +4,11 @@
 -- grain: episode
 -- unit: frames
 -- better: lower
--- needs: frames(action, state, frame_index, fps)
+-- needs: trajectories(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)
 -- description: Frames of lag (0 to 1 s) maximising the cross-correlation of action velocity and state velocity, over the dimensions both share.
 -- citation: time-delay estimation by cross-correlation (Knapp & Carter 1976)
 -- negligible: 1
--- usage: action_obs_lag(action, state, frame_index, fps)
-CREATE OR REPLACE MACRO action_obs_lag(action, state, frame_index, fps) AS
-    calibra_action_obs_lag(list(action ORDER BY frame_index), list(state ORDER BY frame_index), any_value(fps));  -- numpy: calibra.metrics.compute_action_obs_lag
+-- usage: action_obs_lag(...) over the trajectories view (calibra.metrics.udfs)
+CREATE OR REPLACE MACRO action_obs_lag(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high) AS
+    (calibra_trajectory_metrics(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)).action_obs_lag;
+    -- numpy: calibra.metrics.compute_action_obs_lag
