@@ -19,6 +19,7 @@ spread AS (
     FROM long l JOIN centre c USING (metric)
     WHERE isfinite(l.value)
     GROUP BY l.metric, c.median
+    HAVING count(*) >= 5  -- a median and MAD of fewer episodes say nothing about "standing out"
 ),
 scored AS (
     SELECT l.episode_index, l.metric, l.value, s.median, s.mad,

@@ -47,18 +47,21 @@ def findings_table(findings: list[dict]) -> Table | None:
 
 
 def metrics_table(metrics: list[dict]) -> Table:
-    t = Table(title="Metrics (dataset mean over episodes, 95% bootstrap interval)", title_justify="left")
-    t.add_column("analyzer", no_wrap=True)
+    t = Table(title="Metrics (dataset mean over episodes, 95% bootstrap interval; ↓ lower is better)",
+              title_justify="left")
     t.add_column("metric", no_wrap=True)
     t.add_column("mean", justify="right", no_wrap=True)
     t.add_column("95% interval", justify="right", no_wrap=True)
-    t.add_column("episodes", justify="right")
-    t.add_column("better")
-    t.add_column("v", justify="right")
+    t.add_column("n", justify="right")
+    t.add_column("", justify="center")  # which way is better
+    arrows = {"lower": "↓", "higher": "↑"}
+    analyzer = None
     for m in metrics:
-        t.add_row(m["analyzer"], m["metric"], fmt(m["mean"]),
-                  f"[{fmt(m['ci_low'])}, {fmt(m['ci_high'])}]", str(m["n_episodes"]),
-                  m["better"], str(m["version"]))
+        if m["analyzer"] != analyzer:
+            analyzer = m["analyzer"]
+            t.add_row(Text(analyzer.replace("_", " "), style="bold"), "", "", "", "")
+        t.add_row("  " + m["metric"], fmt(m["mean"]), f"[{fmt(m['ci_low'])}, {fmt(m['ci_high'])}]",
+                  str(m["n_episodes"]), arrows.get(m["better"], "·"))
     return t
 
 

@@ -89,3 +89,30 @@ def scan(root: Path | None = None) -> dict[str, Macro]:
         if macro.name not in latest or macro.version > latest[macro.name].version:
             latest[macro.name] = macro
     return dict(sorted(latest.items(), key=lambda kv: (ANALYZERS.index(kv[1].analyzer), kv[0])))
+
+
+def markdown(macros: dict[str, Macro] | None = None) -> str:
+    """docs/metrics.md: every shipped metric's header, by analyzer (``python -m calibra.engine.macros``)."""
+    macros = macros or scan()
+    lines = ["# Metrics", "",
+             "Generated from the headers in `macros/` by `python -m calibra.engine.macros > docs/metrics.md`;",
+             "a test fails when this file is out of date. Every metric is per episode; `dataset_metrics` holds",
+             "each one's mean over episodes with a 95% bootstrap interval (1,000 resamples of episodes).", "",
+             "Velocities are first differences of the action vector over the measured frame intervals.",
+             "Frames slower than 5% of the episode's 95th-percentile speed are not moving. Gripper",
+             "dimensions are those whose feature name contains \"gripper\", or `--gripper-dims`.", ""]
+    for analyzer in ANALYZERS:
+        group = [m for m in macros.values() if m.analyzer == analyzer]
+        if not group:
+            continue
+        lines += [f"## {analyzer.replace('_', ' ')}", "",
+                  "| metric | v | unit | better | definition | citation |", "| --- | --- | --- | --- | --- | --- |"]
+        for m in group:
+            lines.append(f"| `{m.name}` | {m.version} | {m.unit} | {m.better} | "
+                         f"{m.description.replace('|', '/')} | {m.citation.replace('|', '/')} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(markdown(), end="")

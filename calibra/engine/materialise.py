@@ -18,6 +18,7 @@ import polars as pl
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from calibra import __version__
 from calibra.engine import bootstrap, catalog
 from calibra.engine import workspace as ws
 from calibra.engine.macros import Macro
@@ -104,7 +105,8 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
     current = episodes.select("episode_index", pl.col("source_key").alias(SOURCE_KEY))
     frames = episodes.select("episode_index", "n_frames").sort("episode_index")
     # What every value depends on besides the episode's own files (which source_key covers).
-    context = _key([info["steps"]["columns"], info["options"], info["fps"], info.get("gripper_dims")])
+    # The calibra version stands for the numpy definitions the trajectory macros call.
+    context = _key([info["steps"]["columns"], info["options"], info["fps"], info.get("gripper_dims"), __version__])
     constants = _key(con.sql("SELECT * FROM dataset_constants").fetchall())
     path = folder / ws.EPISODE_METRICS_PARQUET
     result, changed = _materialise_table(con, path, macros, current, frames, context, constants, report, on_step)

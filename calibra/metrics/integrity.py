@@ -47,7 +47,9 @@ def compute_frozen_state_fraction(action, state) -> float:
 
 
 def stuck_joint_fraction_batch(actions: Batch, states: np.ndarray) -> np.ndarray:
-    width = min(actions.x.shape[1], states.shape[1])
+    if actions.x.shape[1] != states.shape[1]:
+        return np.full(actions.n, np.nan)  # other widths: action and state dimensions do not correspond
+    width = actions.x.shape[1]
     da, sd = sg.diff(actions.x[:, :width], actions.seg)
     ds, _ = sg.diff(states[:, :width], actions.seg)
     da = np.abs(da)
@@ -65,8 +67,8 @@ def stuck_joint_fraction_batch(actions: Batch, states: np.ndarray) -> np.ndarray
 
 def compute_stuck_joint_fraction(action, state) -> float:
     """For the worst joint: the fraction of frames in which the joint is commanded to move
-    (|da| >= 5% of its 95th percentile) but its state does not change at all. Joints are the
-    dimensions action and state share."""
+    (|da| >= 5% of its 95th percentile) but its state does not change at all. NaN when action
+    and state differ in width: their dimensions then do not correspond."""
     return float(stuck_joint_fraction_batch(Batch.one(action), as_2d(state))[0])
 
 

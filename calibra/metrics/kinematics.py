@@ -22,6 +22,7 @@ def velocity(x, t) -> tuple[np.ndarray, np.ndarray]:
 
 
 def speed(v) -> np.ndarray:
+    """The norm of each velocity row: (T,) speeds from (T, D) velocities."""
     return sg.row_norm(as_2d(v))
 
 

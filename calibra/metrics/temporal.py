@@ -83,7 +83,9 @@ def action_obs_lag_batch(actions: Batch, states: np.ndarray, fps: float, max_lag
     """Per episode: the frame lag in [0, fps * max_lag_s] maximising the cross-correlation of the
     z-scored action and state velocities over the dimensions both share."""
     seg, n = actions.seg, actions.n
-    width = min(actions.x.shape[1], states.shape[1])
+    if actions.x.shape[1] != states.shape[1]:
+        return np.full(n, np.nan)  # other widths: action and state dimensions do not correspond
+    width = actions.x.shape[1]
     va, sv = sg.diff(actions.x[:, :width], seg)
     vs, _ = sg.diff(states[:, :width], seg)
     mean_a, mean_s = sg.mean(va, sv, n), sg.mean(vs, sv, n)
@@ -129,5 +131,6 @@ def action_obs_lag_batch(actions: Batch, states: np.ndarray, fps: float, max_lag
 
 def compute_action_obs_lag(action, state, fps: float, max_lag_s: float = MAX_LAG_S) -> float:
     """Frames by which the state's velocity trails the action's: the lag in [0, fps * max_lag_s]
-    maximising their cross-correlation, summed over the dimensions both share (z-scored)."""
+    maximising their cross-correlation, summed over the dimensions (z-scored). NaN when action and
+    state differ in width."""
     return float(action_obs_lag_batch(Batch.one(action), as_2d(state), fps, max_lag_s)[0])

@@ -15,7 +15,6 @@ from calibra.metrics import coverage, integrity, smoothness, task_structure, tem
 from calibra.metrics import segments as sg
 from calibra.metrics.segments import Batch
 
-
 # Frames per chunk of computation: about 7 MB per float64 column block of 14 dimensions.
 CHUNK_FRAMES = 65536
 

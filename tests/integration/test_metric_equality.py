@@ -1,0 +1,90 @@
+"""On every real LeRobot dataset, the SQL macros (run by DuckDB over the catalog) equal the plain
+numpy functions of calibra.metrics applied to the episodes read straight from the Parquet files
+with pyarrow. This is what lets a notebook user and `calibra audit` quote the same numbers."""
+
+import json
+import math
+
+import numpy as np
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+import pytest
+
+import calibra
+from calibra import metrics
+from calibra.adapters.lerobot_layout import ACTION_KEYS, STATE_KEYS
+from calibra.metrics.coverage import compute_signature
+from tests.conftest import real_dataset_params
+
+pytestmark = pytest.mark.integration
+
+
+def _episodes(root, action_key, state_key):
+    files = sorted(list(root.glob("data/*/episode_*.parquet")) + list(root.glob("data/*/file-*.parquet")))
+    out = {}
+    for f in files:
+        names = pq.read_schema(f).names
+        if "episode_index" not in names or action_key not in names:
+            continue
+        t = pq.read_table(f, columns=["episode_index", "frame_index", "timestamp", action_key, state_key])
+        for ep in pc.unique(t["episode_index"]).to_pylist():
+            sub = t.filter(pc.equal(t["episode_index"], ep)).sort_by("frame_index")
+            out[int(ep)] = (sub["timestamp"].to_numpy().astype(np.float64),
+                            np.array(sub[action_key].to_pylist(), dtype=np.float32).astype(np.float64),
+                            np.array(sub[state_key].to_pylist(), dtype=np.float32).astype(np.float64))
+    return out
+
+
+def _close(sql_value, numpy_value, name, ep):
+    if numpy_value is None or (isinstance(numpy_value, float) and not math.isfinite(numpy_value)):
+        assert sql_value is None, f"{name} episode {ep}: SQL {sql_value}, numpy undefined"
+        return
+    assert sql_value is not None, f"{name} episode {ep}: SQL NULL, numpy {numpy_value}"
+    assert math.isclose(sql_value, numpy_value, rel_tol=1e-6, abs_tol=1e-9), \
+        f"{name} episode {ep}: SQL {sql_value} != numpy {numpy_value}"
+
+
+@pytest.mark.parametrize("root", real_dataset_params("lerobot_"))
+def test_sql_macros_equal_numpy_functions(root):
+    info = json.loads((root / "meta" / "info.json").read_text())
+    features = info["features"]
+    action_key = next(k for k in ACTION_KEYS if k in features)
+    state_key = next(k for k in STATE_KEYS if k in features)
+    fps = float(info["fps"])
+    with calibra.open(root) as ds:
+        rows = {r["episode_index"]: r for r in ds.sql("SELECT * FROM episode_metrics").to_dicts()}
+        signatures = dict(ds.sql("SELECT episode_index, action_signature FROM episode_features").rows())
+        grippers = ds.info["gripper_dims"]
+    episodes = _episodes(root, action_key, state_key)
+    assert set(episodes) == set(rows)
+    actions = np.concatenate([a for _, a, _ in episodes.values()])
+    states = np.concatenate([s for _, _, s in episodes.values()])
+    a_lo, a_hi = np.nanmin(actions, axis=0), np.nanmax(actions, axis=0)
+    s_lo, s_hi = np.nanmin(states, axis=0), np.nanmax(states, axis=0)
+    for ep, (t, a, s) in episodes.items():
+        v, tv = metrics.velocity(a, t)
+        expected = {
+            "ldlj": metrics.compute_ldlj(v, timestamps=tv),
+            "sparc": metrics.compute_sparc(v, timestamps=tv),
+            "jerk_spike_rate": metrics.compute_jerk_spike_rate(a, t),
+            "vel_disc_rate": metrics.compute_velocity_discontinuity_rate(a, t),
+            "static_fraction": metrics.compute_static_fraction(a, t),
+            "implied_dropout_rate": metrics.compute_implied_dropout_rate(a),
+            "zero_variance_dims": metrics.compute_zero_variance_dims(a),
+            "clipping_fraction": metrics.compute_clipping_fraction(a, grippers),
+            "action_entropy_bits_per_dim": metrics.compute_action_entropy(a, a_lo, a_hi),
+            "state_entropy_bits_per_dim": metrics.compute_state_entropy(s, s_lo, s_hi),
+            "pca_top2_variance": metrics.compute_pca_top2_variance(a),
+            "action_state_divergence": metrics.compute_action_state_divergence(a, s),
+            "action_obs_lag": metrics.compute_action_obs_lag(a, s, fps),
+            "frozen_state_fraction": metrics.compute_frozen_state_fraction(a, s),
+            "stuck_joint_fraction": metrics.compute_stuck_joint_fraction(a, s),
+            "nan_count": metrics.compute_nan_count(a) + metrics.compute_nan_count(s),
+            "jitter_cv": metrics.compute_jitter_cv(t),
+            "dropout_rate": metrics.compute_dropout_rate(t, fps),
+            "grasp_events": (metrics.compute_grasp_events(a[:, grippers], a_lo[grippers], a_hi[grippers])
+                             if grippers else None),
+        }
+        for name, value in expected.items():
+            _close(rows[ep][name], None if value is None else float(value), name, ep)
+        assert np.allclose(signatures[ep], compute_signature(a), rtol=1e-6)

@@ -1,0 +1,19 @@
+"""Generated documentation stays in step with what it documents (like `cog --check`)."""
+
+from pathlib import Path
+
+from calibra.engine import macros
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_metrics_doc_is_generated_from_the_macro_headers():
+    assert (ROOT / "docs" / "metrics.md").read_text() == macros.markdown(), \
+        "docs/metrics.md is stale: run `python -m calibra.engine.macros > docs/metrics.md`"
+
+
+def test_every_metric_module_function_is_documented():
+    from calibra import metrics
+
+    for name in metrics.__all__:
+        assert (getattr(metrics, name).__doc__ or "").strip(), f"calibra.metrics.{name} has no docstring"

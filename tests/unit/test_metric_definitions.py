@@ -1,0 +1,113 @@
+"""The numpy definitions in calibra.metrics: published check values, and each metric reacting to
+the defect it is meant for on hand-made signals. SQL-vs-numpy equality on real data is in
+tests/integration/test_metric_equality.py."""
+
+import numpy as np
+import pytest
+
+from calibra import metrics
+from calibra.metrics import segments as sg
+from calibra.metrics.coverage import compute_signature, near_duplicate_pairs
+from calibra.metrics.segments import Batch
+
+FS = 100.0
+
+
+@pytest.fixture
+def gaussian_speed():
+    t = np.arange(-1, 1, 1 / FS)
+    return np.exp(-5 * t**2)
+
+
+def test_ldlj_check_value(gaussian_speed):
+    # siva82kb/smoothness: LDLJ of exp(-5 t^2), t in [-1, 1) at 100 Hz
+    assert metrics.compute_ldlj(gaussian_speed, fs=FS) == pytest.approx(-5.81636, abs=5e-6)
+
+
+def test_sparc_check_value(gaussian_speed):
+    assert metrics.compute_sparc(gaussian_speed, fs=FS) == pytest.approx(-1.41403, abs=5e-6)
+
+
+def _reach(n=300, dim=6, seed=0):
+    rng = np.random.default_rng(seed)
+    s = np.linspace(0, 1, n)[:, None]
+    q0, q1 = rng.uniform(-1, 1, dim), rng.uniform(-1, 1, dim)
+    x = q0 + (q1 - q0) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    return x + rng.normal(0, 1e-4, x.shape), np.arange(n) / 50.0
+
+
+def test_jerk_spikes_raise_the_spike_rate_and_lower_smoothness():
+    x, t = _reach()
+    spiky = x.copy()
+    spiky[[50, 120, 200], 2] += 0.2
+    assert metrics.compute_jerk_spike_rate(spiky, t) > metrics.compute_jerk_spike_rate(x, t) + 0.01
+    v, tv = metrics.velocity(x, t)
+    vs, _ = metrics.velocity(spiky, t)
+    assert metrics.compute_ldlj(vs, timestamps=tv) < metrics.compute_ldlj(v, timestamps=tv) - 1
+    assert metrics.compute_sparc(vs, timestamps=tv) < metrics.compute_sparc(v, timestamps=tv)
+
+
+def test_dropped_frames_on_a_synthetic_clock_are_implied_by_the_motion():
+    x, _ = _reach(400)
+    dropped = np.delete(x, np.arange(20, 380, 10), axis=0)  # 36 frames gone, clock re-gridded
+    assert metrics.compute_implied_dropout_rate(x) < 0.01
+    assert metrics.compute_implied_dropout_rate(dropped) == pytest.approx(36 / (len(dropped) + 36), abs=0.03)
+
+
+def test_stuck_joint_and_frozen_state():
+    x, _ = _reach()
+    stuck = x.copy()
+    stuck[100:, 1] = stuck[100, 1]
+    assert metrics.compute_stuck_joint_fraction(x, x) == 0
+    assert metrics.compute_stuck_joint_fraction(x, stuck) > 0.5
+    frozen = x.copy()
+    frozen[150:] = frozen[150]
+    assert metrics.compute_frozen_state_fraction(x, frozen) > 0.4
+    assert metrics.compute_frozen_state_fraction(x, x) == 0
+
+
+def test_lag_clipping_dead_dimensions_and_nan():
+    x, _ = _reach()
+    assert metrics.compute_action_obs_lag(x, np.vstack([np.repeat(x[:1], 4, 0), x[:-4]]), fps=50) == 4
+    clipped = np.minimum(x, np.quantile(x, 0.8, axis=0))
+    assert metrics.compute_clipping_fraction(clipped) > 0.15 and metrics.compute_clipping_fraction(x) == 0
+    dead = x.copy()
+    dead[:, 3] = 0.5
+    assert metrics.compute_zero_variance_dims(dead) == 1
+    broken = x.copy()
+    broken[5, 0] = np.nan
+    assert metrics.compute_nan_count(broken) == 1
+
+
+def test_entropy_bounds_and_grasps():
+    x, _ = _reach()
+    assert 0 < metrics.compute_action_entropy(x) <= 5
+    assert metrics.compute_action_entropy(np.zeros((50, 3))) == 0
+    g = np.r_[np.zeros(20), np.ones(20), np.zeros(20), np.ones(20), np.zeros(20)]
+    assert metrics.compute_grasp_events(g) == 2
+
+
+def test_near_duplicates_are_found_and_only_they():
+    episodes = [_reach(300, seed=s)[0] for s in range(12)]
+    episodes.append(episodes[3] + 1e-5)
+    pairs = near_duplicate_pairs(np.stack([compute_signature(e) for e in episodes]), 0.05)
+    assert [(i, j) for i, j, _ in pairs] == [(3, 12)]
+
+
+def test_batches_equal_one_episode_at_a_time():
+    rng = np.random.default_rng(4)
+    xs = [np.cumsum(rng.normal(size=(n, 4)), 0) for n in (40, 300, 7, 123)]
+    ts = [np.arange(len(x)) / 30.0 for x in xs]
+    b = Batch.stack(ts, xs)
+    from calibra.metrics import smoothness, temporal
+
+    assert np.allclose(smoothness.jerk_spike_rate_batch(b),
+                       [metrics.compute_jerk_spike_rate(x, t) for x, t in zip(xs, ts, strict=True)], equal_nan=True)
+    assert np.allclose(temporal.static_fraction_batch(b),
+                       [metrics.compute_static_fraction(x, t) for x, t in zip(xs, ts, strict=True)], equal_nan=True)
+    v, tv, sv = sg.derivative(b.x, b.t, b.seg)
+    one_by_one = []
+    for x, t in zip(xs, ts, strict=True):
+        vx, tx = metrics.velocity(x, t)
+        one_by_one.append(metrics.compute_sparc(vx, timestamps=tx))
+    assert np.allclose(smoothness.sparc_batch(Batch(tv, v, sv, b.n)), one_by_one, equal_nan=True)
