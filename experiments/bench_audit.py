@@ -4,8 +4,10 @@ Generates a LeRobot v2.1 dataset (default 2,000 episodes x 500 frames x 14-D, wi
 embedded image column per frame), then, in the same run and on the same files, times and
 measures the peak resident memory of:
 
-  calibra_cold   `calibra audit DATA --json` in an empty workspace
+  calibra_cold   `calibra audit DATA --json` in an empty workspace, every shipped metric
   calibra_warm   the same command again (nothing changed)
+  calibra_engine_metrics  a cold audit with only the engine's timing metrics (n_frames, jitter_cv,
+                 dropout_rate and the timing view's three), the baseline of the full metric set
   naive          each episode's whole Parquet file read with pyarrow, metrics looped in numpy
   lerobot_doctor `lerobot-doctor check DATA --json` (PyPI: lerobot-doctor), when installed
 
@@ -86,6 +88,8 @@ def run_round(data: Path, scratch: Path, doctor: str | None, naive: bool, cold_c
     calibra = [sys.executable, "-m", "calibra", "audit", str(data), "--json"]
     env = {**os.environ, "CALIBRA_HOME": str(workspace)}
     results = {"calibra_cold": timed(calibra, env), "calibra_warm": timed(calibra, env)}
+    shutil.rmtree(workspace, ignore_errors=True)
+    results["calibra_engine_metrics"] = timed(calibra, {**env, "CALIBRA_MACROS": str(engine_macros(scratch))})
     if naive:
         results["naive"] = timed([sys.executable, "-c", _NAIVE, str(data), "50"])
     if doctor:
@@ -97,8 +101,27 @@ def run_round(data: Path, scratch: Path, doctor: str | None, naive: bool, cold_c
         if "wall_s" in r and name != "calibra_cold" and cold.get("wall_s"):
             r["time_vs_calibra_cold"] = r["wall_s"] / cold["wall_s"]
             r["memory_vs_calibra_cold"] = r["peak_rss_mb"] / cold["peak_rss_mb"]
+    base = results["calibra_engine_metrics"]
+    if cold.get("wall_s") and base.get("wall_s"):
+        cold["time_vs_engine_metrics"] = cold["wall_s"] / base["wall_s"]
     shutil.rmtree(workspace, ignore_errors=True)
     return results
+
+
+ENGINE_METRICS = ("integrity/n_frames", "integrity/non_increasing_steps", "temporal/jitter_cv",
+                  "temporal/dropout_rate", "temporal/median_dt_s", "temporal/grid_offset_s")
+
+
+def engine_macros(scratch: Path) -> Path:
+    """A macros/ folder holding only the engine issue's metrics."""
+    from calibra.resources import data_dir
+
+    folder = scratch / "engine_macros"
+    for name in ENGINE_METRICS:
+        target = folder / f"{name}.sql"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(data_dir("macros") / f"{name}.sql", target)
+    return folder
 
 
 def find_doctor(explicit: str | None) -> str | None:

@@ -6,7 +6,7 @@ from typing import Annotated
 import typer
 
 from calibra import __version__
-from calibra.cli import audit, demo, land, query
+from calibra.cli import audit, corrupt, demo, land, query
 
 app = typer.Typer(
     name="calibra",
@@ -21,6 +21,7 @@ app.command(name="audit")(audit.audit)
 app.command(name="query")(query.query)
 app.command(name="demo")(demo.demo)
 app.command(name="land")(land.land)
+app.command(name="corrupt")(corrupt.corrupt)
 
 
 def _version(value: bool) -> None:

@@ -10,6 +10,7 @@ instead of the scalar episode_metrics view (both read episode_metrics.parquet). 
 with a higher version sits beside the old one; the highest version of each name is loaded.
 """
 
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +18,7 @@ from pathlib import Path
 from calibra.errors import CalibraError
 from calibra.resources import data_dir
 
+MACROS_ENV = "CALIBRA_MACROS"  # a macros/ folder to use instead of the shipped one
 REQUIRED = ("name", "version", "analyzer", "grain", "unit", "better", "needs", "description")
 ANALYZERS = ("integrity", "temporal", "smoothness", "coverage", "task_structure")
 _HEADER = re.compile(r"^--\s*(?P<key>[a-z_]+):\s*(?P<value>.*?)\s*$")
@@ -81,8 +83,9 @@ def parse(path: Path) -> Macro:
 
 
 def scan(root: Path | None = None) -> dict[str, Macro]:
-    """name -> the highest-version macro of that name under ``root`` (default: shipped macros/)."""
-    root = root or data_dir("macros")
+    """name -> the highest-version macro of that name under ``root`` (default: $CALIBRA_MACROS,
+    else the shipped macros/)."""
+    root = Path(root or os.environ.get(MACROS_ENV) or data_dir("macros"))
     latest: dict[str, Macro] = {}
     for path in sorted(root.glob("*/*.sql")):
         macro = parse(path)

@@ -171,6 +171,11 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
     return result, changed
 
 
+def _nullable(values) -> pa.Array:
+    values = np.asarray(values, dtype=np.float64)
+    return pa.array(values, pa.float64(), mask=~np.isfinite(values))
+
+
 def write_dataset_metrics(folder: Path, metrics: pl.DataFrame, macros: dict[str, Macro]) -> None:
     rows = {"metric": [], "mean": [], "ci_low": [], "ci_high": [], "n_episodes": [], "version": []}
     for m in macros.values():
@@ -181,9 +186,10 @@ def write_dataset_metrics(folder: Path, metrics: pl.DataFrame, macros: dict[str,
             rows[k].append(v)
     table = pa.table({
         "metric": pa.array(rows["metric"], pa.string()),
-        "mean": pa.array(rows["mean"], pa.float64()),
-        "ci_low": pa.array(rows["ci_low"], pa.float64()),
-        "ci_high": pa.array(rows["ci_high"], pa.float64()),
+        # NULL, not NaN, where no episode defines the metric: SQL's NULL rules then apply.
+        "mean": _nullable(rows["mean"]),
+        "ci_low": _nullable(rows["ci_low"]),
+        "ci_high": _nullable(rows["ci_high"]),
         "n_episodes": pa.array(rows["n_episodes"], pa.int64()),
         "version": pa.array(rows["version"], pa.int32()),
     })

@@ -18,9 +18,11 @@ FEATURE = "action_signature"
 
 def write_pairs(folder: Path) -> None:
     """Write near_duplicates.parquet and episode_neighbours.parquet from the signature feature."""
-    features = pq.read_table(folder / ws.EPISODE_METRICS_PARQUET, columns=["episode_index", FEATURE])
+    path = folder / ws.EPISODE_METRICS_PARQUET
+    has_feature = FEATURE in pq.read_schema(path).names  # absent when its macro is not loaded
+    features = pq.read_table(path, columns=["episode_index", FEATURE] if has_feature else ["episode_index"])
     ids = np.asarray(features["episode_index"].to_pylist())
-    rows = features[FEATURE].to_pylist()
+    rows = features[FEATURE].to_pylist() if has_feature else [None] * len(ids)
     width = max((len(r) for r in rows if r is not None), default=0)
     matrix = np.full((len(rows), width), np.nan)
     for i, r in enumerate(rows):

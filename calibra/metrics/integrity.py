@@ -49,26 +49,38 @@ def compute_frozen_state_fraction(action, state) -> float:
 def stuck_joint_fraction_batch(actions: Batch, states: np.ndarray) -> np.ndarray:
     if actions.x.shape[1] != states.shape[1]:
         return np.full(actions.n, np.nan)  # other widths: action and state dimensions do not correspond
-    width = actions.x.shape[1]
-    da, sd = sg.diff(actions.x[:, :width], actions.seg)
-    ds, _ = sg.diff(states[:, :width], actions.seg)
+    n = actions.n
+    da, sd = sg.diff(actions.x, actions.seg)
+    ds, _ = sg.diff(states, actions.seg)
     da = np.abs(da)
-    p95 = sg.quantile(da, sd, actions.n, 0.95)  # (n, width)
+    p95 = sg.quantile(da, sd, n, 0.95)  # (n, D)
     with np.errstate(invalid="ignore"):
         commanded = (da >= MOVING_FRACTION * p95[sd]) & (p95[sd] > 0)
-    n_commanded = sg.total(commanded.astype(float), sd, actions.n)
-    stuck = sg.total((commanded & (ds == 0)).astype(float), sd, actions.n)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        fraction = np.where(n_commanded >= 3, stuck / n_commanded, 0.0)
-    out = fraction.max(axis=1, initial=0.0)
-    out[(sg.counts(actions.seg, actions.n) < 3) | (width == 0)] = np.nan
+    still = ds == 0
+    per_joint = np.zeros((n, da.shape[1]))
+    first = sg.first_in_episode(sd)
+    for d in range(da.shape[1]):  # joints, not episodes: D is small
+        # Runs of an unchanging state, broken by any change and by every episode start.
+        run = np.cumsum(~still[:, d] | first)
+        weight = (commanded[:, d] & still[:, d]).astype(float)
+        in_run = np.bincount(run, weights=weight)
+        run_seg = np.zeros(run[-1] + 1 if run.size else 0, dtype=np.int64)
+        run_seg[run] = sd
+        longest = sg.reduce(np.maximum, in_run[1:], run_seg[1:], n, 0.0) if run.size else np.zeros(n)
+        total = sg.total(commanded[:, d].astype(float), sd, n)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            per_joint[:, d] = np.where(total >= 3, longest / total, 0.0)
+    out = per_joint.max(axis=1, initial=0.0)
+    out[sg.counts(actions.seg, n) < 3] = np.nan
     return out
 
 
 def compute_stuck_joint_fraction(action, state) -> float:
-    """For the worst joint: the fraction of frames in which the joint is commanded to move
-    (|da| >= 5% of its 95th percentile) but its state does not change at all. NaN when action
-    and state differ in width: their dimensions then do not correspond."""
+    """For the worst joint: the share of the frames it is commanded to move (|da| >= 5% of its
+    95th percentile) that fall in its longest run of a state that does not change at all. A joint
+    that stopped responding is one long run (about 0.7 when it sticks 30% into the episode); a
+    coarse encoder that moves now and then is many short runs. NaN when action and state differ
+    in width: their dimensions then do not correspond."""
     return float(stuck_joint_fraction_batch(Batch.one(action), as_2d(state))[0])
 
 

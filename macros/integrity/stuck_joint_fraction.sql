@@ -5,7 +5,7 @@
 -- unit: fraction of commanded frames
 -- better: lower
 -- needs: trajectories(timestamps, actions, states, fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)
--- description: For the worst joint, the fraction of frames it is commanded to move (|da| >= 5% of its p95) while its state does not change at all. NULL when action and state widths differ.
+-- description: For the worst joint, the share of its commanded frames (|da| >= 5% of its p95) that fall in its longest run of an unchanging state: one long run is a joint that stopped responding. NULL when action and state widths differ.
 -- citation: actuator fault detection by command/response mismatch (Isermann 2006, Fault-Diagnosis Systems)
 -- negligible: 0.05
 -- usage: stuck_joint_fraction(...) over the trajectories view (calibra.metrics.udfs)

@@ -1,0 +1,89 @@
+"""calibra corrupt: plant known defects in a copy of a dataset, audit both, and say whether each
+metric meant for a planted defect moved by more than its bootstrap interval. The writing is
+calibra.synth.corrupt's, the comparison calibra.reports.corruption's; this module joins them."""
+
+import hashlib
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+from calibra.dataset import Dataset, open_dataset
+from calibra.engine import workspace as ws
+from calibra.errors import BadInput
+from calibra.reports.corruption import reaction
+from calibra.synth.corrupt import Corruption, write_corrupted
+
+# The metric each defect is meant to move.
+INTENDED = {
+    "drop_frames": ("dropout_rate", "implied_dropout_rate"),
+    "inject_spikes": ("jerk_spike_rate",),
+    "add_jitter_ms": ("jitter_cv",),
+    "freeze_joint": ("stuck_joint_fraction",),
+}
+
+
+def _planted(c: Corruption) -> list[str]:
+    asked = {"drop_frames": c.drop_frames > 0, "inject_spikes": c.inject_spikes > 0,
+             "add_jitter_ms": c.add_jitter_ms > 0, "freeze_joint": c.freeze_joint is not None}
+    return [k for k in INTENDED if asked[k]]
+
+
+def default_out(ds: Dataset, c: Corruption, workspace) -> Path:
+    digest = hashlib.sha256(json.dumps([ds.info["identity"], asdict(c)]).encode()).hexdigest()[:8]
+    return ws.home(workspace) / "corrupted" / f"{ds.workspace.name}-{digest}"
+
+
+def corrupt(source: str, corruption: Corruption, out: Path | None = None, workspace=None, on_step=None,
+            **keys) -> dict:
+    """Write a corrupted copy of ``source``, audit both, and compare every metric.
+
+    Args:
+        source: a LeRobot dataset (folder or Hub ID).
+        corruption: the defects to plant.
+        out: the corrupted copy's folder (default under the workspace, named by the corruption).
+        workspace: overrides $CALIBRA_HOME.
+        on_step: progress callback.
+        **keys: action_key, state_key.
+
+    Returns:
+        ``{"original", "corrupted", "corruption", "metrics": [...], "intended": {...}, "all_reacted"}``.
+    """
+    if not corruption.any():
+        raise BadInput(source, "no corruption asked for: give --drop-frames, --inject-spikes, "
+                               "--add-jitter-ms or --freeze-joint")
+    original = open_dataset(source, workspace, on_step=on_step, **keys)
+    info = original.info
+    if info["format"] != "lerobot":
+        raise BadInput(source, f"corrupt writes LeRobot datasets; this one is {info['format']}")
+    out = Path(out) if out else default_out(original, corruption, workspace)
+    marker = out / "calibra_corruption.json"
+    if out.exists() and not (marker.exists() and json.loads(marker.read_text()) == asdict(corruption)):
+        original.close()
+        raise BadInput(out, "already exists and is not this corruption's copy; choose another --out or remove it")
+    if not out.exists():
+        if on_step:
+            on_step(f"writing the corrupted copy to {out}")
+        write_corrupted(Path(info["root"]), out, corruption, [Path(f) for f in info["steps"]["files"]],
+                        info["action_key"], info["state_key"])
+    corrupted = open_dataset(out, workspace, on_step=on_step, **keys)
+    try:
+        rows = reaction(original, corrupted)
+    finally:
+        corrupted.close()
+        original.close()
+    by_metric = {r["metric"]: r for r in rows}
+    intended = {}
+    for defect in _planted(corruption):
+        checks = {}
+        for metric in INTENDED[defect]:
+            row = by_metric.get(metric)
+            measurable = row is not None and row["reacted"] is not None
+            checks[metric] = "reacted" if measurable and row["reacted"] else (
+                "not measurable" if not measurable else "did not react")
+        intended[defect] = checks
+    ok = all(any(v == "reacted" for v in checks.values()) or all(v == "not measurable" for v in checks.values())
+             for checks in intended.values())
+    for r in rows:
+        r["intended_for"] = [d for d in intended if r["metric"] in INTENDED[d]]
+    return {"original": str(original.workspace), "corrupted": str(out), "corruption": asdict(corruption),
+            "metrics": rows, "intended": intended, "all_reacted": ok}

@@ -1,0 +1,147 @@
+"""Write a corrupted copy of a LeRobot dataset (same layout), with known defects planted in every
+episode, so each metric can be shown to react to the defect it is meant for.
+
+Data files are rewritten column by column (image bytes are copied as they are, never decoded);
+meta/ is copied with the per-episode lengths and totals brought in line with the new data; videos/
+is linked, not copied.
+"""
+
+import json
+import os
+import shutil
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from calibra.adapters import lerobot_layout as layout
+from calibra.errors import BadInput
+
+# A spike moves one action dimension by this fraction of its range over the episode.
+SPIKE_FRACTION_OF_RANGE = 0.25
+# A frozen joint's state stops changing from this point of each episode on.
+FREEZE_FROM = 0.3
+
+
+@dataclass
+class Corruption:
+    drop_frames: float = 0.0  # fraction of each episode's frames removed (timestamps kept: gaps)
+    inject_spikes: float = 0.0  # fraction of frames given an action spike
+    add_jitter_ms: float = 0.0  # std of Gaussian noise added to timestamps, in ms
+    freeze_joint: int | None = None  # state dimension held constant from 30% of each episode
+    seed: int = 0
+
+    def any(self) -> bool:
+        return bool(self.drop_frames or self.inject_spikes or self.add_jitter_ms or self.freeze_joint is not None)
+
+
+def _vectors(column: pa.ChunkedArray) -> np.ndarray:
+    return np.array(column.to_pylist(), dtype=np.float64)
+
+
+def _like(values: np.ndarray, column: pa.ChunkedArray) -> pa.Array:
+    """``values`` (T, D) back in the type the column had (fixed or variable list, float32 or 64)."""
+    t = column.type
+    flat = pa.array(values.ravel(), type=t.value_type)
+    if pa.types.is_fixed_size_list(t):
+        return pa.FixedSizeListArray.from_arrays(flat, t.list_size)
+    offsets = pa.array(np.arange(0, values.size + 1, values.shape[1], dtype=np.int32))
+    return pa.ListArray.from_arrays(offsets, flat, type=t)
+
+
+def _corrupt_episode(t: pa.Table, c: Corruption, rng, action_key, state_key) -> pa.Table:
+    n = t.num_rows
+    if c.drop_frames and n > 4:
+        drop = rng.choice(np.arange(1, n - 1), size=int(round(c.drop_frames * n)), replace=False)
+        t = t.take(pa.array(np.setdiff1d(np.arange(n), drop)))
+        n = t.num_rows
+        t = t.set_column(t.column_names.index("frame_index"), "frame_index",
+                         pa.array(np.arange(n, dtype=np.int64)))
+    if c.inject_spikes and action_key in t.column_names:
+        a = _vectors(t[action_key])
+        span = np.ptp(a, axis=0) if n else np.zeros(a.shape[1])
+        moving = np.flatnonzero(span > 0)  # a spike on a dead dimension would make it live, not jerky
+        if moving.size:
+            frames = rng.choice(np.arange(n), size=max(1, int(round(c.inject_spikes * n))), replace=False)
+            dims = rng.choice(moving, size=frames.size)
+            a[frames, dims] += rng.choice([-1.0, 1.0], size=frames.size) * SPIKE_FRACTION_OF_RANGE * span[dims]
+            t = t.set_column(t.column_names.index(action_key), action_key, _like(a, t[action_key]))
+    if c.add_jitter_ms and "timestamp" in t.column_names:
+        ts = t["timestamp"].to_numpy().astype(np.float64)
+        ts = ts + rng.normal(0.0, c.add_jitter_ms / 1000.0, size=n)
+        ts[0] = max(ts[0], 0.0)
+        t = t.set_column(t.column_names.index("timestamp"), "timestamp",
+                         pa.array(ts, type=t.schema.field("timestamp").type))
+    if c.freeze_joint is not None and state_key in t.column_names:
+        s = _vectors(t[state_key])
+        if 0 <= c.freeze_joint < s.shape[1]:
+            start = int(FREEZE_FROM * n)
+            s[start:, c.freeze_joint] = s[start, c.freeze_joint] if n else 0
+            t = t.set_column(t.column_names.index(state_key), state_key, _like(s, t[state_key]))
+    return t
+
+
+def write_corrupted(root: Path, out: Path, corruption: Corruption, files: list[Path], action_key: str,
+                    state_key: str | None) -> dict[int, int]:
+    """Write the corrupted copy of the dataset at ``root`` to ``out``; return episode -> new length.
+
+    Args:
+        root: the LeRobot dataset.
+        out: the folder to create (built under a temporary name and renamed).
+        corruption: what to plant.
+        files: the data files that hold frames (from the landing).
+        action_key, state_key: the source columns of action and state.
+    """
+    if out.exists():
+        raise BadInput(out, "already exists; choose another --out or remove it")
+    tmp = out.with_name(f".{out.name}.tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    rng = np.random.default_rng(corruption.seed)
+    lengths: dict[int, int] = {}
+    try:
+        # copyfile, not copy2: the source may be read-only, and meta/ is rewritten below
+        shutil.copytree(root / "meta", tmp / "meta", copy_function=shutil.copyfile)
+        for f in files:
+            table = pq.read_table(f)
+            parts = []
+            for ep in pc.unique(table["episode_index"]).to_pylist():
+                part = table.filter(pc.equal(table["episode_index"], ep)).sort_by("frame_index")
+                part = _corrupt_episode(part, corruption, rng, action_key, state_key)
+                lengths[int(ep)] = part.num_rows
+                parts.append(part)
+            target = tmp / f.relative_to(root)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            pq.write_table(pa.concat_tables(parts) if parts else table, target)
+        if (root / "videos").is_dir():
+            os.symlink((root / "videos").resolve(), tmp / "videos")
+        _rewrite_meta(tmp, lengths)
+        (tmp / "calibra_corruption.json").write_text(json.dumps(asdict(corruption), indent=2))
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return lengths
+
+
+def _rewrite_meta(root: Path, lengths: dict[int, int]) -> None:
+    """Per-episode lengths, dataset index ranges and total_frames, as the new data has them."""
+    info_path = root / layout.INFO_PATH
+    info = json.loads(info_path.read_text())
+    info["total_frames"] = sum(lengths.values())
+    info_path.write_text(json.dumps(info, indent=4))
+    jsonl = root / layout.EPISODES_JSONL
+    if jsonl.exists():
+        rows = [json.loads(line) for line in jsonl.read_text().splitlines() if line.strip()]
+        for row in rows:
+            row["length"] = lengths.get(int(row["episode_index"]), row.get("length"))
+        jsonl.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    for path in sorted((root / layout.EPISODES_DIR).rglob("*.parquet")):
+        t = pq.read_table(path)
+        if "length" in t.column_names:
+            new = [lengths.get(int(e), n) for e, n in zip(t["episode_index"].to_pylist(),
+                                                          t["length"].to_pylist(), strict=True)]
+            t = t.set_column(t.column_names.index("length"), "length", pa.array(new, pa.int64()))
+        pq.write_table(t, path)
