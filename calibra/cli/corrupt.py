@@ -20,6 +20,8 @@ def corrupt(
     inject_spikes: Annotated[float, typer.Option(min=0.0, max=0.5, help="Fraction of frames to spike.")] = 0.0,
     add_jitter_ms: Annotated[float, typer.Option(min=0.0, help="Timestamp noise std, ms.")] = 0.0,
     freeze_joint: Annotated[int | None, typer.Option(min=0, help="State dimension to freeze.")] = None,
+    freeze_fraction: Annotated[float, typer.Option(min=0.0, max=1.0,
+                                                   help="Share of each episode, from the end, frozen.")] = 0.7,
     out: Annotated[Path | None, typer.Option(help="Folder for the corrupted copy.")] = None,
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
     json_out: common.JsonFlag = False,
@@ -34,7 +36,7 @@ def corrupt(
     Example: calibra corrupt ../shared/data/lerobot_v21_unitree_g1_inspire --drop-frames 0.1
     --inject-spikes 0.05 --add-jitter-ms 50 --freeze-joint 3
     """
-    c = Corruption(drop_frames, inject_spikes, add_jitter_ms, freeze_joint, seed)
+    c = Corruption(drop_frames, inject_spikes, add_jitter_ms, freeze_joint, freeze_fraction, seed)
     with common.progress(not json_out) as step:
         result = run_corrupt(dataset, c, out, workspace, on_step=step, action_key=action_key, state_key=state_key)
     if json_out:

@@ -22,8 +22,6 @@ from calibra.errors import BadInput
 
 # A spike moves one action dimension by this fraction of its range over the episode.
 SPIKE_FRACTION_OF_RANGE = 0.25
-# A frozen joint's state stops changing from this point of each episode on.
-FREEZE_FROM = 0.3
 
 
 @dataclass
@@ -31,7 +29,8 @@ class Corruption:
     drop_frames: float = 0.0  # fraction of each episode's frames removed (timestamps kept: gaps)
     inject_spikes: float = 0.0  # fraction of frames given an action spike
     add_jitter_ms: float = 0.0  # std of Gaussian noise added to timestamps, in ms
-    freeze_joint: int | None = None  # state dimension held constant from 30% of each episode
+    freeze_joint: int | None = None  # state dimension held constant over the end of each episode
+    freeze_fraction: float = 0.7  # how much of each episode, from the end, the joint is frozen for
     seed: int = 0
 
     def any(self) -> bool:
@@ -78,7 +77,7 @@ def _corrupt_episode(t: pa.Table, c: Corruption, rng, action_key, state_key) -> 
     if c.freeze_joint is not None and state_key in t.column_names:
         s = _vectors(t[state_key])
         if 0 <= c.freeze_joint < s.shape[1]:
-            start = int(FREEZE_FROM * n)
+            start = min(n - 1, int(round((1.0 - c.freeze_fraction) * n)))
             s[start:, c.freeze_joint] = s[start, c.freeze_joint] if n else 0
             t = t.set_column(t.column_names.index(state_key), state_key, _like(s, t[state_key]))
     return t
