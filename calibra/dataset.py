@@ -56,9 +56,14 @@ class Dataset:
         """What the last open computed and what it reused."""
         return self._cat.materialisation.as_dict()
 
-    def audit(self, outlier_limit: int = audit_report.OUTLIER_LIMIT) -> dict:
-        """The audit report as plain data (``calibra audit --json`` prints exactly this)."""
-        return audit_report.audit(self._cat, outlier_limit)
+    def audit(self, outlier_limit: int = audit_report.OUTLIER_LIMIT, policy: str | None = None) -> dict:
+        """The audit report as plain data (``calibra audit --json`` prints exactly this).
+
+        Args:
+            outlier_limit: how many outlier rows to return.
+            policy: act, diffusion, gr00t or pi0: also list episodes shorter than its action chunk.
+        """
+        return audit_report.audit(self._cat, outlier_limit, policy)
 
     def close(self) -> None:
         self._cat.close()
@@ -74,6 +79,17 @@ class Dataset:
         return f"<calibra.Dataset {self.workspace.name}: {i['n_episodes']} episodes, {i['n_frames']} frames>"
 
 
-def open_dataset(source, workspace=None, action_key=None, state_key=None, on_step=None) -> Dataset:
-    """Land (or reuse) ``source`` and return its :class:`Dataset`."""
-    return Dataset(open_catalog(str(source), workspace, action_key, state_key, on_step))
+def open_dataset(source, workspace=None, action_key=None, state_key=None, on_step=None,
+                 gripper_dims=None, sigma_limit=None) -> Dataset:
+    """Land (or reuse) ``source`` and return its :class:`Dataset`.
+
+    Args:
+        source: a local dataset folder or a Hub ID.
+        workspace: overrides $CALIBRA_HOME.
+        action_key, state_key: the source columns to use as ``action`` and ``state``.
+        on_step: called with a description of each long step.
+        gripper_dims: 0-based action dimensions that are grippers (default: named "gripper").
+        sigma_limit: the jerk-spike threshold in MADs (default 5).
+    """
+    return Dataset(open_catalog(str(source), workspace, action_key, state_key, on_step,
+                                gripper_dims=gripper_dims, sigma_limit=sigma_limit))

@@ -30,7 +30,7 @@ _env = jinja2.Environment(
     undefined=jinja2.StrictUndefined,
     keep_trailing_newline=True,
 )
-_env.filters.update(ident=ident, sql_list=sql_list, path_literal=path_literal)
+_env.filters.update(ident=ident, sql_list=sql_list, path_literal=path_literal, literal=literal)
 
 
 def render(name: str, **context) -> str:

@@ -1,4 +1,5 @@
--- flags: what is wrong, in one table. Four sources: landing findings (files, totals, lengths),
+-- flags: what is wrong, in one table. Five sources: landing findings (files, totals, lengths),
+-- meta/stats.json against the data,
 -- the dataset clock (timing view), near-duplicate episode pairs, and episodes that stand out in a metric in the direction the
 -- metric calls worse (an outlier in the better direction is not a flag).
 CREATE OR REPLACE VIEW flags AS
@@ -23,6 +24,13 @@ SELECT 'timing', 'dataset', NULL, 'non_increasing_timestamps', non_increasing_st
               non_increasing_steps, array_to_string(non_increasing_episodes[1:10], ', '))
 FROM timing
 WHERE non_increasing_steps > 0
+UNION ALL
+SELECT 'stats', 'dataset', NULL, 'stats_json', NULL, NULL, 'warning',
+       printf('meta/stats.json disagrees with the data on %d %s dimension(s): dimension %d declared [%.4g, %.4g], data [%.4g, %.4g]; recompute the stats before training',
+              count(*), any_value(role), min(dim), arg_min(declared_low, dim), arg_min(declared_high, dim),
+              arg_min(low, dim), arg_min(high, dim))
+FROM stats_check
+GROUP BY role
 UNION ALL
 SELECT 'pairs', 'episode', episode_b, 'near_duplicate', distance, threshold, 'warning',
        printf('near-duplicate of episode %d (signature RMS distance %.3g < %.3g)', episode_a, distance, threshold)

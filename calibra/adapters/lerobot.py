@@ -343,9 +343,28 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
         robot=info.get("robot_type"), features=features, action_key=action, state_key=state,
         key_notes=notes, data_files=files, columns=columns, extra_columns=extras, union_by_name=union_by_name,
         image_columns=image_columns, episodes=table, findings=findings,
-        declared={k: info.get(k) for k in ("total_episodes", "total_frames", "total_tasks")},
+        declared={**{k: info.get(k) for k in ("total_episodes", "total_frames", "total_tasks")},
+                  "stats": _declared_stats(root, {"action": action, "state": state})},
         action_dim=action_dim, state_dim=state_dim,
     )
+
+
+def _declared_stats(root: Path, keys: dict[str, str | None]) -> dict:
+    """meta/stats.json's per-dimension min and max of action and state, as declared."""
+    path = root / layout.STATS_JSON
+    try:
+        stats = json.loads(path.read_text()) if path.exists() else {}
+    except (OSError, json.JSONDecodeError):
+        return {}
+    out = {}
+    for role, key in keys.items():
+        entry = stats.get(key) if key else None
+        if isinstance(entry, dict) and isinstance(entry.get("min"), list) and isinstance(entry.get("max"), list):
+            try:
+                out[role] = {"min": [float(v) for v in entry["min"]], "max": [float(v) for v in entry["max"]]}
+            except (TypeError, ValueError):
+                continue
+    return out
 
 
 def _numeric(t: pa.DataType) -> bool:

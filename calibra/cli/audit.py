@@ -7,6 +7,7 @@ import typer
 
 from calibra.cli import common, render
 from calibra.dataset import open_dataset
+from calibra.reports.audit import POLICY_CHUNKS
 
 
 @common.handle_errors
@@ -17,15 +18,22 @@ def audit(
     action_key: common.ActionKey = None,
     state_key: common.StateKey = None,
     outliers: Annotated[int, typer.Option(help="How many outlier rows to show.")] = 25,
+    policy: Annotated[str | None, typer.Option(
+        help="act, diffusion, gr00t or pi0: list episodes shorter than its action chunk.")] = None,
+    gripper_dims: common.GripperDims = None,
+    sigma_limit: common.SigmaLimit = None,
 ) -> None:
     """Audit a dataset: summary, metric means with 95% intervals, findings, outlier episodes.
 
     Example: calibra audit ../shared/data/lerobot_v30_so101_record_test --json
     """
+    if policy is not None and policy not in POLICY_CHUNKS:
+        raise typer.BadParameter(f"'{policy}' is not one of {', '.join(POLICY_CHUNKS)}", param_hint="--policy")
     started = time.perf_counter()
     with common.progress(not json_out) as step:
-        ds = open_dataset(dataset, workspace, action_key, state_key, on_step=step)
-        report = ds.audit(outlier_limit=outliers)
+        ds = open_dataset(dataset, workspace, action_key, state_key, on_step=step,
+                          gripper_dims=common.parse_dims(gripper_dims), sigma_limit=sigma_limit)
+        report = ds.audit(outlier_limit=outliers, policy=policy)
         ds.close()
     report["elapsed_s"] = time.perf_counter() - started
     if json_out:

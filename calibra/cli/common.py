@@ -22,6 +22,21 @@ Workspace = Annotated[str | None, typer.Option("--workspace", envvar="CALIBRA_HO
 ActionKey = Annotated[str | None, typer.Option("--action-key", help="Source column to use as the action.")]
 StateKey = Annotated[str | None, typer.Option("--state-key", help="Source column to use as the state.")]
 JsonFlag = Annotated[bool, typer.Option("--json", help="Print the report as JSON on stdout.")]
+GripperDims = Annotated[str | None, typer.Option(
+    "--gripper-dims", help="0-based action dimensions that are grippers, e.g. 6,13 (default: named 'gripper').")]
+SigmaLimit = Annotated[float | None, typer.Option("--sigma-limit", min=0.5,
+                                                  help="Jerk-spike threshold in MADs (default 5).")]
+
+
+def parse_dims(text: str | None) -> list[int] | None:
+    """'6,13' -> [6, 13]; a bad list is the user's flag, not calibra's failure."""
+    if text is None:
+        return None
+    try:
+        return [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise typer.BadParameter(f"'{text}' is not a comma-separated list of integers",
+                                 param_hint="--gripper-dims") from None
 
 
 def debug_enabled() -> bool:

@@ -97,6 +97,17 @@ def print_audit(console, report: dict) -> None:
                   outliers_table(report["outliers"], report["n_flagged_outliers"])):
         if table is not None:
             console.print(table)
+    level = report.get("dataset_level") or {}
+    if level:
+        console.print(f"lengths    min {fmt(level['length_min'])}, median {fmt(level['length_median'])}, "
+                      f"max {fmt(level['length_max'])}; short episodes {fmt(level['short_episode_fraction'])}; "
+                      f"near-duplicate pairs {level['near_duplicate_pairs']}; "
+                      f"trajectory diversity {fmt(level['trajectory_diversity'])}", highlight=False)
+    short = report.get("short_for_policy")
+    if short:
+        eps = ", ".join(str(r["episode_index"]) for r in short["episodes"][:20]) or "none"
+        console.print(f"{short['policy']} (chunk {short['chunk']}): {len(short['episodes'])} episode(s) "
+                      f"shorter than one chunk: {eps}", highlight=False)
     line = materialisation_line(report["materialisation"])
     elapsed = report.get("elapsed_s")
     console.print(f"[dim]{line}" + (f"; {elapsed:.2f} s" if elapsed is not None else "") +

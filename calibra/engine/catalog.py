@@ -19,7 +19,8 @@ from calibra.metrics.smoothness import JERK_SIGMA as DEFAULT_JERK_SIGMA
 from calibra.resources import data_dir
 
 # Views over the landing, in dependency order (DuckDB binds a view when it is created).
-LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings", "dataset_constants", "trajectories")
+LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings", "dataset_constants", "trajectories",
+                 "stats_check")
 # Views with one row per episode already: their macros are scalar, the pass has no GROUP BY.
 EPISODE_GRAIN_VIEWS = ("trajectories",)
 # Views over the materialised tables, created once they exist.
@@ -42,6 +43,7 @@ def view_context(folder: Path, info: dict) -> dict:
         "jerk_sigma": float(info["options"].get("sigma_limit") or DEFAULT_JERK_SIGMA),
         "action_dim": int(info.get("action_dim") or 0),
         "state_dim": int(info.get("state_dim") or 0),
+        "declared_stats": (info.get("declared") or {}).get("stats") or {},
     }
 
 

@@ -8,6 +8,10 @@ from calibra.engine.open import Catalog
 from calibra.reports.query import run_sql
 
 OUTLIER_LIMIT = 25
+# Action chunk (frames predicted per inference) of each policy family: a shorter episode cannot
+# fill one chunk. ACT (Zhao et al. 2023) 100; Diffusion Policy (Chi et al. 2023) horizon 16;
+# GR00T N1 and pi0 action horizons 16 and 50.
+POLICY_CHUNKS = {"act": 100, "diffusion": 16, "gr00t": 16, "pi0": 50}
 
 
 def _rows(cat: Catalog, report_sql: str, **params) -> list[dict]:
@@ -44,24 +48,33 @@ def summary(cat: Catalog) -> dict:
     }
 
 
-def audit(cat: Catalog, outlier_limit: int = OUTLIER_LIMIT) -> dict:
+def audit(cat: Catalog, outlier_limit: int = OUTLIER_LIMIT, policy: str | None = None) -> dict:
     """The full audit of a dataset as plain data (what ``calibra audit --json`` prints).
 
     Args:
         cat: an open catalog (``calibra.engine.open.open_catalog``).
         outlier_limit: how many outlier rows to return at most.
+        policy: a key of POLICY_CHUNKS: also list the episodes shorter than its action chunk.
 
     Returns:
         A dict with ``dataset``, ``timing``, ``metrics``, ``findings``, ``outliers``,
         ``materialisation``.
     """
     timing = run_sql(cat.con, "SELECT * FROM timing").to_pylist()[0]
+    dataset_level = run_sql(cat.con, "SELECT * FROM dataset_level").to_pylist()[0]
+    short = None
+    if policy:
+        chunk = POLICY_CHUNKS[policy]
+        rows = _rows(cat, "short_for_policy", chunk=chunk)
+        short = {"policy": policy, "chunk": chunk, "episodes": rows}
     metrics = _rows(cat, "audit_metrics")
     outliers = _rows(cat, "audit_outliers", limit=outlier_limit)
     n_outliers = run_sql(cat.con, "SELECT count(*) AS n FROM outliers WHERE is_worse").to_pylist()[0]["n"]
     return {
         "dataset": summary(cat),
         "timing": {k: _clean(v) for k, v in timing.items()},
+        "dataset_level": {k: _clean(v) for k, v in dataset_level.items()},
+        "short_for_policy": short,
         "metrics": [{k: _clean(v) for k, v in m.items()} for m in metrics],
         "findings": _rows(cat, "audit_findings"),
         "outliers": [{k: _clean(v) for k, v in o.items()} for o in outliers],

@@ -105,3 +105,11 @@ def test_query_the_real_data_from_the_cli():
     assert result.exit_code == 0, result.stderr
     rows = json.loads(result.stdout)
     assert len(rows) == 5 and rows[0]["jitter_cv"] >= rows[-1]["jitter_cv"]
+
+
+def test_stale_stats_json_of_the_truncated_dataset_is_found():
+    report = _audit("lerobot_v30_piper_smolvla_carrot_mango")
+    stale = [f for f in report["findings"] if f["check"] == "stats_json"]
+    assert {f["message"].split(" dimension(s)")[0].split()[-1] for f in stale} == {"action", "state"}
+    clean = _audit("lerobot_v30_so101_record_test")
+    assert not [f for f in clean["findings"] if f["check"] == "stats_json"]
