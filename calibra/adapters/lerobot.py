@@ -231,6 +231,7 @@ def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action
         "adapters/lerobot_episode_frames",
         timestamp="timestamp" if has_ts else f"frame_index / {float(fps)}",
         width=width, action=action_key, state=state_key,
+        has_index=all("index" in s.names for s in schemas),
         union_by_name="true" if union_by_name else "false",
     )
     return duckdb.connect().execute(sql, {"files": [str(f) for f in files]}).fetchall()
@@ -299,7 +300,7 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
     declared = _declared_episodes(root, version, findings)
     tasks = _tasks(root, version)
     by_episode: dict[int, dict] = {}
-    for ep, fname, n, t0, t1, amin, amax, smin, smax in rows:
+    for ep, fname, n, t0, t1, amin, amax, smin, smax, _, _ in rows:
         rel = os.path.relpath(fname, root)  # never resolve: Hub snapshots are symlinks into blobs/
         e = by_episode.setdefault(ep, {"n": 0, "t0": t0, "t1": t1, "files": [], "keys": []})
         e["n"] += n
@@ -318,6 +319,7 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
         notes.append(f"action has {action_dim} dimensions and state {state_dim}")
 
     _compare_with_meta(info, declared, by_episode, findings)
+    _check_global_index(rows, findings)
 
     episode_ids = sorted(by_episode)
     table = pa.table({
@@ -371,6 +373,19 @@ def _numeric(t: pa.DataType) -> bool:
     if pa.types.is_list(t) or pa.types.is_large_list(t) or pa.types.is_fixed_size_list(t):
         t = t.value_type
     return pa.types.is_integer(t) or pa.types.is_floating(t) or pa.types.is_boolean(t)
+
+
+def _check_global_index(rows, findings: list[Finding]) -> None:
+    """LeRobot's global ``index`` runs without gaps or overlaps across episodes, in episode order."""
+    spans = sorted((r[9], r[10], r[0]) for r in rows if r[9] is not None)
+    gaps = overlaps = 0
+    for (lo0, hi0, _), (lo1, _, ep1) in zip(spans, spans[1:], strict=False):
+        gaps += lo1 > hi0 + 1
+        overlaps += lo1 <= hi0
+    if gaps or overlaps:
+        findings.append(Finding("index_continuity", WARNING,
+                                f"the global index column has {gaps} gap(s) and {overlaps} overlap(s) between "
+                                "episodes (frames lost, or episodes written twice)"))
 
 
 def _compare_with_meta(info: dict, declared: dict, found: dict, findings: list[Finding]) -> None:

@@ -18,6 +18,7 @@ from calibra.metrics.integrity import (
 from calibra.metrics.kinematics import speed, velocity
 from calibra.metrics.smoothness import (
     compute_action_state_divergence,
+    compute_contact_density,
     compute_jerk_spike_rate,
     compute_ldlj,
     compute_sparc,
@@ -34,7 +35,7 @@ from calibra.metrics.temporal import (
 
 __all__ = [
     "compute_action_entropy", "compute_action_obs_lag", "compute_action_state_divergence",
-    "compute_clipping_fraction", "compute_dropout_rate", "compute_frozen_state_fraction",
+    "compute_clipping_fraction", "compute_contact_density", "compute_dropout_rate", "compute_frozen_state_fraction",
     "compute_grasp_events", "compute_implied_dropout_rate", "compute_jerk_spike_rate", "compute_jitter_cv",
     "compute_ldlj", "compute_nan_count", "compute_pca_top2_variance", "compute_sparc",
     "compute_state_entropy", "compute_static_fraction", "compute_stuck_joint_fraction",

@@ -188,3 +188,27 @@ def compute_action_state_divergence(action, state) -> float:
     dimensions then do not correspond, e.g. a leader arm's command for a follower arm)."""
     a, s = as_2d(action), as_2d(state)
     return float(action_state_divergence_batch(Batch.one(a), s)[0]) if a.shape == s.shape else float("nan")
+
+
+CONTACT_SIGMA = 3.0
+
+
+def contact_density_batch(actions: Batch, states: np.ndarray, sigma: float = CONTACT_SIGMA) -> np.ndarray:
+    a, s, seg, n = actions.x, states, actions.seg, actions.n
+    if a.shape != s.shape:
+        return np.full(n, np.nan)
+    error = sg.row_norm(a - s)
+    med = sg.median(error, seg, n)
+    mad = sg.median(np.abs(error - med[seg]), seg, n)
+    out = sg.mean((error > (med + sigma * MAD_TO_SIGMA * mad)[seg]).astype(float), seg, n)
+    out[sg.counts(seg, n) < 3] = np.nan
+    return out
+
+
+def compute_contact_density(action, state, sigma: float = CONTACT_SIGMA) -> float:
+    """Fraction of frames where the state trails the command unusually far: the tracking error
+    |a - s| exceeds median + 3 * 1.4826 * MAD of the episode's errors, as when the arm pushes
+    against an object or grips it. A proxy for contact where no force sensor is recorded; NaN
+    when action and state differ in width."""
+    a, s = as_2d(action), as_2d(state)
+    return float(contact_density_batch(Batch.one(a), s, sigma)[0]) if a.shape == s.shape else float("nan")

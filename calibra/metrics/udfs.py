@@ -158,6 +158,7 @@ PAIR_METRICS = {
     "action_obs_lag": lambda b, s, k: temporal.action_obs_lag_batch(b, s, k.fps),
     "frozen_state_fraction": lambda b, s, k: integrity.frozen_state_fraction_batch(b, s),
     "stuck_joint_fraction": lambda b, s, k: integrity.stuck_joint_fraction_batch(b, s),
+    "contact_density": lambda b, s, k: smoothness.contact_density_batch(b, s),
 }
 # field -> function of (states Batch, constants).
 STATE_METRICS = {

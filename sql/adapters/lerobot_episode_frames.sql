@@ -8,7 +8,9 @@ SELECT episode_index::BIGINT AS episode_index,
        {{ width("min", action) }} AS action_dim_min,
        {{ width("max", action) }} AS action_dim_max,
        {{ width("min", state) }} AS state_dim_min,
-       {{ width("max", state) }} AS state_dim_max
+       {{ width("max", state) }} AS state_dim_max,
+       {{ "min(\"index\")" if has_index else "NULL" }} AS index_min,
+       {{ "max(\"index\")" if has_index else "NULL" }} AS index_max
 FROM read_parquet($files, filename = true, union_by_name = {{ union_by_name }})
 GROUP BY ALL
 ORDER BY episode_index, filename

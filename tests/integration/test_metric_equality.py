@@ -79,6 +79,7 @@ def test_sql_macros_equal_numpy_functions(root):
             "action_obs_lag": metrics.compute_action_obs_lag(a, s, fps),
             "frozen_state_fraction": metrics.compute_frozen_state_fraction(a, s),
             "stuck_joint_fraction": metrics.compute_stuck_joint_fraction(a, s),
+            "contact_density": metrics.compute_contact_density(a, s),
             "nan_count": metrics.compute_nan_count(a) + metrics.compute_nan_count(s),
             "jitter_cv": metrics.compute_jitter_cv(t),
             "dropout_rate": metrics.compute_dropout_rate(t, fps),

@@ -23,6 +23,7 @@ def test_truncated_episode_file_is_a_critical_finding_and_the_rest_audits(make_d
     assert len(critical) == 1 and "episode_000004.parquet" in critical[0]["message"]
     assert any("4" in f["message"] and f["check"] == "missing_episodes" for f in report["findings"])
     assert any("declares 8 episodes" in f["message"] for f in report["findings"])
+    assert any(f["check"] == "index_continuity" and "1 gap" in f["message"] for f in report["findings"])
 
 
 def test_lost_rows_and_stale_stats_are_findings(make_dataset):
