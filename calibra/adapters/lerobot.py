@@ -377,9 +377,9 @@ def _numeric(t: pa.DataType) -> bool:
 
 def _check_global_index(rows, findings: list[Finding]) -> None:
     """LeRobot's global ``index`` runs without gaps or overlaps across episodes, in episode order."""
-    spans = sorted((r[9], r[10], r[0]) for r in rows if r[9] is not None)
+    spans = sorted((r[9], r[10]) for r in rows if r[9] is not None)
     gaps = overlaps = 0
-    for (lo0, hi0, _), (lo1, _, ep1) in zip(spans, spans[1:], strict=False):
+    for (_, hi0), (lo1, _) in zip(spans, spans[1:], strict=False):
         gaps += lo1 > hi0 + 1
         overlaps += lo1 <= hi0
     if gaps or overlaps:
