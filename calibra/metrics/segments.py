@@ -121,11 +121,6 @@ def median(values, seg, n):
     return quantile(values, seg, n, 0.5)
 
 
-def per_row(per_episode: np.ndarray, seg: np.ndarray) -> np.ndarray:
-    """Broadcast an (E, ...) per-episode array to the rows."""
-    return per_episode[seg]
-
-
 def diff(x: np.ndarray, seg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Differences of consecutive rows within each episode, and the episode of each difference."""
     same = seg[1:] == seg[:-1]
