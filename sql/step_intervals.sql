@@ -7,6 +7,7 @@ SELECT
     timestamp,
     action,
     state,
+    camera_timestamps,
     timestamp - lag(timestamp) OVER (PARTITION BY episode_index ORDER BY frame_index) AS dt,
     {{ period }}::DOUBLE AS period
 FROM steps;

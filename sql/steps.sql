@@ -6,6 +6,7 @@ SELECT
     CAST({{ columns.frame_index }} AS BIGINT) AS frame_index,
     CAST({{ columns.timestamp }} AS DOUBLE) AS timestamp,
     CAST({{ columns.action }} AS FLOAT[]) AS action,
-    CAST({{ columns.state }} AS FLOAT[]) AS state{% for c in extra_columns %},
+    CAST({{ columns.state }} AS FLOAT[]) AS state,
+    CAST({{ columns.get("camera_timestamps", "NULL") }} AS DOUBLE[]) AS camera_timestamps{% for c in extra_columns %},
     {{ c | ident }}{% endfor %}
 FROM read_parquet({{ files | sql_list }}, union_by_name = {{ union_by_name }});

@@ -333,12 +333,17 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
         "source_key": pa.array([":".join(by_episode[e]["keys"]) for e in episode_ids], pa.string()),
     })
     ts_expr = '"timestamp"' if has_ts else f"frame_index / {fps}"
+    # Per-camera capture times, where a recorder wrote them as scalar columns beside the frame's.
+    cameras = sorted(c for c in extras if "timestamp" in c.lower()
+                     and all(not pa.types.is_nested(s.field(c).type) for s in schemas.values() if c in s.names))
     columns = {
         "episode_index": '"episode_index"',
         "frame_index": '"frame_index"',
         "timestamp": ts_expr,
         "action": f'"{action}"',
         "state": f'"{state}"' if state else "NULL",
+        "camera_timestamps": ("list_value(" + ", ".join(sqlfiles.ident(c) for c in cameras) + ")")
+        if cameras else "NULL",
     }
     return Landing(
         source=source, root=root, format=NAME, format_version=version, fps=fps,

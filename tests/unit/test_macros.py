@@ -83,3 +83,23 @@ def test_planted_defects_move_their_metric_on_their_episodes_only(make_dataset, 
     assert len(planted) == 5
     assert min(values[ep] for ep in planted) > 3 * max(clean) + 1e-3
     assert flagged == planted
+
+
+def test_camera_lag_reads_per_camera_timestamp_columns(make_dataset):
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    root = make_dataset(n_episodes=4)
+    with calibra.open(root) as ds:
+        assert ds.sql("SELECT count(camera_lag_std) AS n FROM episode_metrics")["n"][0] == 0  # no cameras: NULL
+    rng = np.random.default_rng(0)
+    for f in root.rglob("*.parquet"):
+        t = pq.read_table(f)
+        ts = t["timestamp"].to_numpy().astype(np.float64)
+        t = t.append_column("observation.images.front.timestamp", pa.array(ts + 0.03))  # constant lag
+        t = t.append_column("observation.images.wrist.timestamp", pa.array(ts + rng.normal(0, 0.01, len(ts))))
+        pq.write_table(t, f)
+    with calibra.open(root) as ds:
+        lags = ds.sql("SELECT camera_lag_std FROM episode_metrics")["camera_lag_std"].to_list()
+    assert all(0.003 < lag < 0.007 for lag in lags)  # std of the mean of a constant and N(0, 0.01): 0.005
