@@ -81,13 +81,13 @@ def compute_static_fraction(x, timestamps) -> float:
 
 def action_obs_lag_batch(actions: Batch, states: np.ndarray, fps: float, max_lag_s: float = MAX_LAG_S):
     """Per episode: the frame lag in [0, fps * max_lag_s] maximising the cross-correlation of the
-    z-scored action and state velocities over the dimensions both share."""
+    z-scored action and state velocities, summed over dimensions (NaN when widths differ)."""
     seg, n = actions.seg, actions.n
     if actions.x.shape[1] != states.shape[1]:
         return np.full(n, np.nan)  # other widths: action and state dimensions do not correspond
     width = actions.x.shape[1]
-    va, sv = sg.diff(actions.x[:, :width], seg)
-    vs, _ = sg.diff(states[:, :width], seg)
+    va, sv = sg.diff(actions.x, seg)
+    vs, _ = sg.diff(states, seg)
     mean_a, mean_s = sg.mean(va, sv, n), sg.mean(vs, sv, n)
     std_a = np.sqrt(sg.mean((va - mean_a[sv]) ** 2, sv, n))
     std_s = np.sqrt(sg.mean((vs - mean_s[sv]) ** 2, sv, n))
