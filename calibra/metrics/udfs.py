@@ -47,9 +47,13 @@ class Episodes:
             widths = np.diff(inner)
             # the batch's width: the most common one; rows with frames of another width are unusable
             width = int(np.bincount(widths).argmax()) if widths.size else 0
-            odd = np.flatnonzero(widths != width)
+            # Frames of another width, or NULL frames (a dataset without state aggregates to lists
+            # of NULLs), make their rows unusable; so does a batch with no vector data at all.
+            odd = np.flatnonzero((widths != width) | ~m.values.is_valid().to_numpy(zero_copy_only=False))
             if odd.size:
                 valid[np.unique(np.searchsorted(outer, odd, side="right") - 1)] = False
+            if width == 0:
+                valid[:] = False
             valid &= np.diff(outer) == lengths
             self.parts.append((outer, inner, m.values.values.to_numpy(zero_copy_only=False), width, odd.size == 0))
         self.valid = valid
