@@ -1,7 +1,8 @@
--- flags: what is wrong, in one table. Five sources: landing findings (files, totals, lengths),
--- meta/stats.json against the data,
--- the dataset clock (timing view), near-duplicate episode pairs, and episodes that stand out in a metric in the direction the
--- metric calls worse (an outlier in the better direction is not a flag).
+-- flags: what is wrong, in one table. Six sources: landing findings (files, totals, lengths),
+-- integrity counts that are wrong at any size (NaN values, frame index gaps), meta/stats.json
+-- against the data, the dataset clock (timing view), near-duplicate episode pairs, and episodes
+-- that stand out in a metric in the direction the metric calls worse (an outlier in the better
+-- direction is not a flag).
 CREATE OR REPLACE VIEW flags AS
 SELECT 'landing' AS source, scope, episode_index, "check" AS metric, NULL::DOUBLE AS value,
        NULL::DOUBLE AS threshold, severity, message
@@ -36,8 +37,21 @@ SELECT 'pairs', 'episode', episode_b, 'near_duplicate', distance, threshold, 'wa
        printf('near-duplicate of episode %d (signature RMS distance %.3g < %.3g)', episode_a, distance, threshold)
 FROM near_duplicates
 UNION ALL
+-- Integrity counts that are wrong at any size, however many episodes share them.
+SELECT 'integrity', 'episode', episode_index, 'nan_count', nan_count, 0, 'critical',
+       printf('%d NaN or infinite values in action or state: normalisation and training break on them',
+              nan_count::BIGINT)
+FROM episode_metrics
+WHERE nan_count > 0
+UNION ALL
+SELECT 'integrity', 'episode', episode_index, 'frame_index_gaps', frame_index_gaps, 0, 'warning',
+       printf('%d frame indices missing or repeated in the episode: lost rows or a broken boundary',
+              frame_index_gaps::BIGINT)
+FROM episode_metrics
+WHERE frame_index_gaps > 0
+UNION ALL
 SELECT 'outlier', 'episode', episode_index, metric, value, 3.5, 'warning',
        printf('%s = %.4g is %s (modified z %.1f, dataset median %.4g)',
               metric, value, direction, modified_z, median)
 FROM outliers
-WHERE is_worse;
+WHERE is_worse AND metric NOT IN ('nan_count', 'frame_index_gaps');  -- flagged above at any size
