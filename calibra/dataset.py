@@ -6,7 +6,6 @@ It is the same engine the CLI uses: every method here is what a command calls an
 from pathlib import Path
 
 import duckdb
-import polars as pl
 
 from calibra.engine.open import Catalog, open_catalog
 from calibra.reports import audit as audit_report
@@ -33,8 +32,10 @@ class Dataset:
     def con(self) -> duckdb.DuckDBPyConnection:
         return self._cat.con
 
-    def sql(self, query: str, params: dict | None = None) -> pl.DataFrame:
-        """Run SQL over the views (steps, episodes, episode_metrics, …) and return a DataFrame."""
+    def sql(self, query: str, params: dict | None = None):
+        """Run SQL over the views (steps, episodes, episode_metrics, …) and return a polars DataFrame."""
+        import polars as pl  # imported on use: the CLI's warm path never needs it
+
         return pl.from_arrow(run_sql(self._cat.con, query, params))
 
     @property

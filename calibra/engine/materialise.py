@@ -6,6 +6,8 @@ a version bump recomputes that column for every episode, and a new episode file 
 episode only.
 """
 
+from __future__ import annotations
+
 import hashlib
 import json
 from dataclasses import dataclass, field
@@ -14,7 +16,6 @@ from pathlib import Path
 
 import duckdb
 import numpy as np
-import polars as pl
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -45,6 +46,8 @@ class Materialisation:
 
 
 def _previous(path: Path):
+    import polars as pl  # imported on use: the warm path never materialises
+
     if not path.exists():
         return None, {}
     return pl.read_parquet(path), ws.read_parquet_metadata(path, STATE_KEY) or {}
@@ -52,6 +55,8 @@ def _previous(path: Path):
 
 def _ranges(frames: pl.DataFrame, episodes: list[int] | None, budget: int) -> list[tuple[int, int]]:
     """Contiguous (first, last) episode ranges of about ``budget`` frames each."""
+    import polars as pl  # imported on use: the warm path never materialises
+
     if episodes is not None:
         frames = frames.filter(pl.col("episode_index").is_in(episodes))
     ids, counts = frames["episode_index"].to_list(), frames["n_frames"].to_list()
@@ -70,6 +75,8 @@ def _ranges(frames: pl.DataFrame, episodes: list[int] | None, budget: int) -> li
 
 def _run_pass(con, view: str, metrics: list[Macro], episodes: list[int] | None,
               frames: pl.DataFrame) -> pl.DataFrame:
+    import polars as pl  # imported on use: the warm path never materialises
+
     per_episode = view in catalog.EPISODE_GRAIN_VIEWS
     sql = catalog.render("analyzer_pass", view=view, metrics=metrics, filtered=episodes is not None,
                          grouped=not per_episode, ranged=per_episode)
@@ -99,6 +106,8 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
         info: dataset.json; a change of columns, options or fps makes every value stale.
         on_step: called with a description of each pass.
     """
+    import polars as pl  # imported on use: the warm path never materialises
+
     report = Materialisation()
     episodes = pl.from_arrow(pq.read_table(folder / ws.EPISODES_PARQUET,
                                            columns=["episode_index", "source_key", "n_frames"]))
@@ -117,6 +126,8 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
 
 def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.DataFrame, frames: pl.DataFrame,
                        context: str, constants: str, report: Materialisation, on_step) -> tuple[pl.DataFrame, bool]:
+    import polars as pl  # imported on use: the warm path never materialises
+
     previous, state = _previous(path)
     if previous is not None and state.get("context") != context:
         previous, state = None, {}  # other columns or options: nothing previous applies
@@ -177,6 +188,8 @@ def _nullable(values) -> pa.Array:
 
 
 def write_dataset_metrics(folder: Path, metrics: pl.DataFrame, macros: dict[str, Macro]) -> None:
+    import polars as pl  # imported on use: the warm path never materialises
+
     rows = {"metric": [], "mean": [], "ci_low": [], "ci_high": [], "n_episodes": [], "version": []}
     for m in macros.values():
         values = metrics[m.name].cast(pl.Float64).to_numpy() if m.name in metrics.columns else np.array([])

@@ -1,7 +1,6 @@
 """Timing from the clock (jitter, dropout) and from the motion itself (implied dropout, lag, idling)."""
 
 import numpy as np
-from scipy.fft import irfft, next_fast_len, rfft
 
 from calibra.metrics import segments as sg
 from calibra.metrics.kinematics import as_2d, moving_mask, speed
@@ -82,6 +81,8 @@ def compute_static_fraction(x, timestamps) -> float:
 def action_obs_lag_batch(actions: Batch, states: np.ndarray, fps: float, max_lag_s: float = MAX_LAG_S):
     """Per episode: the frame lag in [0, fps * max_lag_s] maximising the cross-correlation of the
     z-scored action and state velocities, summed over dimensions (NaN when widths differ)."""
+    from scipy.fft import irfft, next_fast_len, rfft  # here: importing scipy.fft costs every command 0.2 s
+
     seg, n = actions.seg, actions.n
     if actions.x.shape[1] != states.shape[1]:
         return np.full(n, np.nan)  # other widths: action and state dimensions do not correspond
