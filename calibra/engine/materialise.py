@@ -13,6 +13,7 @@ import json
 from dataclasses import dataclass, field
 from itertools import groupby
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import duckdb
 import numpy as np
@@ -23,6 +24,9 @@ from calibra import __version__
 from calibra.engine import bootstrap, catalog
 from calibra.engine import workspace as ws
 from calibra.engine.macros import Macro
+
+if TYPE_CHECKING:
+    import polars as pl
 
 STATE_KEY = "calibra.materialisation"
 # Frames per pass over a per-episode view (trajectories): bounds the memory of its list aggregates.
