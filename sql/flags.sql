@@ -27,9 +27,8 @@ FROM timing
 WHERE non_increasing_steps > 0
 UNION ALL
 SELECT 'stats', 'dataset', NULL, 'stats_json', NULL, NULL, 'warning',
-       printf('meta/stats.json disagrees with the data on %d %s dimension(s): dimension %d declared [%.4g, %.4g], data [%.4g, %.4g]; recompute the stats before training',
-              count(*), any_value(role), min(dim), arg_min(declared_low, dim), arg_min(declared_high, dim),
-              arg_min(low, dim), arg_min(high, dim))
+       printf('meta/stats.json disagrees with the data on %d %s dimension(s), e.g. dimension %d %s declared %.4g, data %.4g; recompute the stats before training',
+              count(*), role, min(dim), arg_min(statistic, dim), arg_min(declared, dim), arg_min(measured, dim))
 FROM stats_check
 GROUP BY role
 UNION ALL

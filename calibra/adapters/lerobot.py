@@ -357,7 +357,7 @@ def land(root: Path, source: str, action_key: str | None = None, state_key: str 
 
 
 def _declared_stats(root: Path, keys: dict[str, str | None]) -> dict:
-    """meta/stats.json's per-dimension min and max of action and state, as declared."""
+    """meta/stats.json's per-dimension min, max, mean and std of action and state, as declared."""
     path = root / layout.STATS_JSON
     try:
         stats = json.loads(path.read_text()) if path.exists() else {}
@@ -366,11 +366,14 @@ def _declared_stats(root: Path, keys: dict[str, str | None]) -> dict:
     out = {}
     for role, key in keys.items():
         entry = stats.get(key) if key else None
-        if isinstance(entry, dict) and isinstance(entry.get("min"), list) and isinstance(entry.get("max"), list):
+        fields = ("min", "max", "mean", "std")
+        if isinstance(entry, dict) and all(isinstance(entry.get(f), list) for f in fields):
             try:
-                out[role] = {"min": [float(v) for v in entry["min"]], "max": [float(v) for v in entry["max"]]}
+                values = {f: [float(v) for v in entry[f]] for f in fields}
             except (TypeError, ValueError):
                 continue
+            if len({len(v) for v in values.values()}) == 1:
+                out[role] = values
     return out
 
 

@@ -113,3 +113,6 @@ def test_stale_stats_json_of_the_truncated_dataset_is_found():
     assert {f["message"].split(" dimension(s)")[0].split()[-1] for f in stale} == {"action", "state"}
     clean = _audit("lerobot_v30_so101_record_test")
     assert not [f for f in clean["findings"] if f["check"] == "stats_json"]
+    # lingzu's stats.json declares stds several times the data's on near-constant hand joints
+    lingzu = _audit("lerobot_v30_lingzu_bimanual_open50")
+    assert any(" std declared " in f["message"] for f in lingzu["findings"] if f["check"] == "stats_json")
