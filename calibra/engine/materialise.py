@@ -120,10 +120,7 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
     # What every value depends on besides the episode's own files (which source_key covers).
     # The calibra version stands for the numpy definitions the trajectory macros call.
     context = _key([info["steps"]["columns"], info["options"], info["fps"], info.get("gripper_dims"), __version__])
-    # Only what dataset-relative metrics read; means and stds (for the stats.json check) are sums
-    # whose last bits vary with DuckDB's parallel order, and must not look like a changed dataset.
-    constants = _key(con.sql("SELECT fps, gripper_dims, jerk_sigma, action_low, action_high, state_low, state_high "
-                             "FROM dataset_constants").fetchall())
+    constants = _key(con.sql(catalog.render("relative_constants")).fetchall())
     path = folder / ws.EPISODE_METRICS_PARQUET
     result, changed = _materialise_table(con, path, macros, current, frames, context, constants, report, on_step)
     if changed or not (folder / ws.DATASET_METRICS_PARQUET).exists():
