@@ -6,8 +6,8 @@ measures the peak resident memory of:
 
   calibra_cold   `calibra audit DATA --json` in an empty workspace, every shipped metric
   calibra_warm   the same command again (nothing changed)
-  calibra_engine_metrics  a cold audit with only the engine's timing metrics (n_frames, jitter_cv,
-                 dropout_rate and the timing view's three), the baseline of the full metric set
+  calibra_engine_metrics  a cold audit with only the per-frame SQL metrics (n_frames, jitter_cv,
+                 dropout_rate, nan_count, frame_index_gaps and the timing view's three): the baseline
   naive          each episode's whole Parquet file read with pyarrow, metrics looped in numpy
   lerobot_doctor `lerobot-doctor check DATA --json` (PyPI: lerobot-doctor), when installed
 
@@ -98,17 +98,18 @@ def run_round(data: Path, scratch: Path, doctor: str | None, naive: bool, cold_c
     for name, r in results.items():
         if r.get("rc") == 0:
             r.pop("stderr_tail", None)
-        if "wall_s" in r and name != "calibra_cold" and cold.get("wall_s"):
+        if r.get("rc") == 0 and name != "calibra_cold" and cold.get("rc") == 0:
             r["time_vs_calibra_cold"] = r["wall_s"] / cold["wall_s"]
             r["memory_vs_calibra_cold"] = r["peak_rss_mb"] / cold["peak_rss_mb"]
     base = results["calibra_engine_metrics"]
-    if cold.get("wall_s") and base.get("wall_s"):
+    if cold.get("rc") == 0 and base.get("rc") == 0:  # a failed run has no time worth a ratio
         cold["time_vs_engine_metrics"] = cold["wall_s"] / base["wall_s"]
     shutil.rmtree(workspace, ignore_errors=True)
     return results
 
 
-ENGINE_METRICS = ("integrity/n_frames", "integrity/non_increasing_steps", "temporal/jitter_cv",
+ENGINE_METRICS = ("integrity/n_frames", "integrity/non_increasing_steps", "integrity/nan_count",
+                  "integrity/frame_index_gaps", "temporal/jitter_cv",
                   "temporal/dropout_rate", "temporal/median_dt_s", "temporal/grid_offset_s")
 
 
