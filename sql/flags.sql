@@ -35,20 +35,20 @@ UNION ALL
 SELECT 'pairs', 'episode', episode_b, 'near_duplicate', distance, threshold, 'warning',
        printf('near-duplicate of episode %d (signature RMS distance %.3g < %.3g)', episode_a, distance, threshold)
 FROM near_duplicates
-UNION ALL
+{% if 'nan_count' in metrics %}UNION ALL
 -- Integrity counts that are wrong at any size, however many episodes share them.
 SELECT 'integrity', 'episode', episode_index, 'nan_count', nan_count, 0, 'critical',
        printf('%d NaN or infinite values in action or state: normalisation and training break on them',
               nan_count::BIGINT)
 FROM episode_metrics
 WHERE nan_count > 0
-UNION ALL
+{% endif %}{% if 'frame_index_gaps' in metrics %}UNION ALL
 SELECT 'integrity', 'episode', episode_index, 'frame_index_gaps', frame_index_gaps, 0, 'warning',
        printf('%d frame indices missing or repeated in the episode: lost rows or a broken boundary',
               frame_index_gaps::BIGINT)
 FROM episode_metrics
 WHERE frame_index_gaps > 0
-UNION ALL
+{% endif %}UNION ALL
 SELECT 'outlier', 'episode', episode_index, metric, value, 3.5, 'warning',
        printf('%s = %.4g is %s (modified z %.1f, dataset median %.4g)',
               metric, value, direction, modified_z, median)

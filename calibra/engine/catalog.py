@@ -88,6 +88,7 @@ def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict
                         macros: dict[str, Macro]) -> None:
     context = view_context(folder, info)
     context["features"] = [m.name for m in macros.values() if m.table == "episode_features"]
+    context["metrics"] = list(macros)  # views that read a metric's column only where it is loaded
     for view in METRIC_VIEWS:
         con.execute(render(view, **context))
 
