@@ -65,9 +65,9 @@ def file_key(path: Path) -> str:
     return hashlib.sha1(f"{path}|{st.st_size}|{st.st_mtime_ns}".encode()).hexdigest()[:16]
 
 
-def tree_fingerprint(root: Path, folders: tuple[str, ...], extra: str = "") -> str:
+def tree_fingerprint(root: Path, folders: tuple[str, ...]) -> str:
     """Fingerprint of every file under ``root/<folder>``: relative paths, sizes, mtimes."""
-    h = hashlib.sha256(extra.encode())
+    h = hashlib.sha256()
     for folder in folders:
         base = root / folder
         if not base.exists():

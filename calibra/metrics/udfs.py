@@ -174,6 +174,23 @@ RESULT_TYPE = pa.struct([(name, pa.float64()) for name in (*ACTION_METRICS, *PAI
                         + [(SIGNATURE, pa.list_(pa.float64()))])
 
 
+def _family(episodes: Episodes, metrics: dict, call, extra=None) -> dict:
+    """Every metric of one family, each chunk decoded once for all of them: name -> Arrow column
+    (and, under SIGNATURE, the per-episode rows of ``extra``, a vector-valued feature)."""
+    names = list(metrics)
+
+    def chunk(b, rest):
+        columns = [call(metrics[name], b, rest) for name in names]
+        return np.column_stack(columns + ([extra(b, rest)] if extra else []))
+
+    stacked = episodes.per_chunk(chunk)
+    stacked = stacked.reshape(episodes.n, -1) if episodes.n else np.empty((0, len(names)))
+    out = {name: episodes.scatter(stacked[:, i]) for i, name in enumerate(names)}
+    if extra:
+        out[SIGNATURE] = stacked[:, len(names):]
+    return out
+
+
 def trajectory_metrics(timestamps, actions, states, fps, jerk_sigma, gripper_dims,
                        action_low, action_high, state_low, state_high):
     """Every trajectory metric of a batch of episodes, as one struct per episode.
@@ -182,19 +199,13 @@ def trajectory_metrics(timestamps, actions, states, fps, jerk_sigma, gripper_dim
     macros each read their field, and DuckDB evaluates the shared call once per batch.
     """
     k = Constants(fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)
-    fields = {}
     acts = Episodes(timestamps, actions)
-    for name, metric in ACTION_METRICS.items():
-        fields[name] = acts.scatter(acts.per_chunk(lambda b, _, metric=metric: metric(b, k)))
-    signatures = acts.per_chunk(lambda b, _: coverage.signature_batch(b))
-    fields[SIGNATURE] = acts.scatter(signatures.reshape(acts.n, -1) if acts.n else signatures,
-                                     pa.list_(pa.float64()))
-    pair = Episodes(timestamps, actions, states)
-    for name, metric in PAIR_METRICS.items():
-        fields[name] = pair.scatter(pair.per_chunk(lambda b, rest, metric=metric: metric(b, rest[0], k)))
-    sts = Episodes(timestamps, states)
-    for name, metric in STATE_METRICS.items():
-        fields[name] = sts.scatter(sts.per_chunk(lambda b, _, metric=metric: metric(b, k)))
+    fields = _family(acts, ACTION_METRICS, lambda metric, b, rest: metric(b, k),
+                     extra=lambda b, rest: coverage.signature_batch(b))
+    fields[SIGNATURE] = acts.scatter(fields.pop(SIGNATURE), pa.list_(pa.float64()))
+    fields.update(_family(Episodes(timestamps, actions, states), PAIR_METRICS,
+                          lambda metric, b, rest: metric(b, rest[0], k)))
+    fields.update(_family(Episodes(timestamps, states), STATE_METRICS, lambda metric, b, rest: metric(b, k)))
     return pa.StructArray.from_arrays([fields[f.name] for f in RESULT_TYPE], fields=list(RESULT_TYPE))
 
 
