@@ -6,33 +6,16 @@ import json
 import math
 
 import numpy as np
-import pyarrow.compute as pc
-import pyarrow.parquet as pq
 import pytest
 
 import calibra
 from calibra import metrics
 from calibra.adapters.lerobot_layout import ACTION_KEYS, STATE_KEYS
 from calibra.metrics.coverage import compute_signature
+from tests import reference
 from tests.conftest import real_dataset_params
 
 pytestmark = pytest.mark.integration
-
-
-def _episodes(root, action_key, state_key):
-    files = sorted(list(root.glob("data/*/episode_*.parquet")) + list(root.glob("data/*/file-*.parquet")))
-    out = {}
-    for f in files:
-        names = pq.read_schema(f).names
-        if "episode_index" not in names or action_key not in names:
-            continue
-        t = pq.read_table(f, columns=["episode_index", "frame_index", "timestamp", action_key, state_key])
-        for ep in pc.unique(t["episode_index"]).to_pylist():
-            sub = t.filter(pc.equal(t["episode_index"], ep)).sort_by("frame_index")
-            out[int(ep)] = (sub["timestamp"].to_numpy().astype(np.float64),
-                            np.array(sub[action_key].to_pylist(), dtype=np.float32).astype(np.float64),
-                            np.array(sub[state_key].to_pylist(), dtype=np.float32).astype(np.float64))
-    return out
 
 
 def _close(sql_value, numpy_value, name, ep):
@@ -55,7 +38,8 @@ def test_sql_macros_equal_numpy_functions(root):
         rows = {r["episode_index"]: r for r in ds.sql("SELECT * FROM episode_metrics").to_dicts()}
         signatures = dict(ds.sql("SELECT episode_index, action_signature FROM episode_features").rows())
         grippers = ds.info["gripper_dims"]
-    episodes = _episodes(root, action_key, state_key)
+    frames = reference.frames_by_episode(reference.frame_files(root, action_key), fps, (action_key, state_key))
+    episodes = {ep: (e["timestamp"], e[action_key], e[state_key]) for ep, e in frames.items()}
     assert set(episodes) == set(rows)
     actions = np.concatenate([a for _, a, _ in episodes.values()])
     states = np.concatenate([s for _, _, s in episodes.values()])

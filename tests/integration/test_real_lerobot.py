@@ -17,16 +17,10 @@ from tests.conftest import SHARED_DATA, real_dataset_params
 pytestmark = pytest.mark.integration
 
 
-def _frame_files(root):
-    """Data files by LeRobot's naming, holding frames (episode_index column), read with pyarrow."""
-    files = sorted(list(root.glob("data/*/episode_*.parquet")) + list(root.glob("data/*/file-*.parquet")))
-    return [f for f in files if "episode_index" in pq.read_schema(f).names]
-
-
 @pytest.mark.parametrize("root", real_dataset_params("lerobot_"))
 def test_counts_and_metrics_equal_a_direct_read(root):
     fps = json.loads((root / "meta" / "info.json").read_text())["fps"]
-    files = _frame_files(root)
+    files = reference.frame_files(root)
     expected = reference.frames_by_episode(files, fps)
     with calibra.open(root) as ds:
         episodes = {r["episode_index"]: r for r in ds.sql("SELECT * FROM episodes").to_dicts()}
