@@ -8,7 +8,8 @@ def open(source, **options):  # noqa: A001 - the public name the design asks for
 
     Args:
         source: a local dataset folder or a Hugging Face Hub ID (``lerobot/pusht``).
-        **options: ``workspace``, ``action_key``, ``state_key``, ``on_step``.
+        **options: ``workspace``, ``action_key``, ``state_key``, ``on_step``, ``gripper_dims``,
+            ``sigma_limit``, ``source_options`` (see :func:`calibra.dataset.open_dataset`).
 
     Returns:
         A :class:`calibra.dataset.Dataset`.

@@ -81,7 +81,7 @@ class Dataset:
 
 
 def open_dataset(source, workspace=None, action_key=None, state_key=None, on_step=None,
-                 gripper_dims=None, sigma_limit=None) -> Dataset:
+                 gripper_dims=None, sigma_limit=None, source_options: dict | None = None) -> Dataset:
     """Land (or reuse) ``source`` and return its :class:`Dataset`.
 
     Args:
@@ -91,6 +91,9 @@ def open_dataset(source, workspace=None, action_key=None, state_key=None, on_ste
         on_step: called with a description of each long step.
         gripper_dims: 0-based action dimensions that are grippers (default: named "gripper").
         sigma_limit: the jerk-spike threshold in MADs (default 5).
+        source_options: how to read a non-LeRobot source: ``format`` (force an adapter), ``fps``,
+            ``obs_key_pos`` / ``obs_key_quat`` (HDF5), ``state_topic`` / ``action_topic`` /
+            ``split_gap_s`` / ``split_topic`` (MCAP). See ``calibra land --help``.
     """
     return Dataset(open_catalog(str(source), workspace, action_key, state_key, on_step,
-                                gripper_dims=gripper_dims, sigma_limit=sigma_limit))
+                                gripper_dims=gripper_dims, sigma_limit=sigma_limit, source_options=source_options))

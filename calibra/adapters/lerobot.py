@@ -28,6 +28,7 @@ from calibra.adapters.base import (
 from calibra.errors import BadInput
 
 NAME = "lerobot"
+OPTIONS: tuple[str, ...] = ()  # format-specific landing options (none: the columns say everything)
 
 
 def detect(path: Path) -> bool:
@@ -237,8 +238,9 @@ def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action
     return duckdb.connect().execute(sql, {"files": [str(f) for f in files]}).fetchall()
 
 
-def land(root: Path, source: str, action_key: str | None = None, state_key: str | None = None) -> Landing:
-    """Describe a local LeRobot folder as a Landing; raise BadInput when it cannot be used."""
+def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str | None = None,
+         state_key: str | None = None, on_step=None) -> Landing:
+    """Describe a local LeRobot folder as a Landing (nothing is written to ``steps_dir``)."""
     root = Path(root)
     info = _read_info(root)
     findings: list[Finding] = []

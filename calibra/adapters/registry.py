@@ -3,7 +3,7 @@
 from dataclasses import dataclass
 from pathlib import Path
 
-from calibra.adapters import hub, lerobot
+from calibra.adapters import hdf5, hub, lerobot, mcap_bags, rlds
 from calibra.adapters.base import Landing
 from calibra.errors import BadInput
 
@@ -21,23 +21,41 @@ class Resolved:
     def fingerprint(self) -> str:
         return self.adapter.fingerprint(self.root) + (self.revision or "")
 
-    def land(self, **options) -> Landing:
-        landing = self.adapter.land(self.root, self.source, **options)
+    def land(self, steps_dir: Path, action_key=None, state_key=None, on_step=None, **options) -> Landing:
+        """Land with the adapter; ``options`` are its format-specific ones (None values are unset)."""
+        given = {k: v for k, v in options.items() if v is not None}
+        foreign = sorted(set(given) - set(self.adapter.OPTIONS))
+        if foreign:
+            flags = ", ".join("--" + k.replace("_", "-") for k in foreign)
+            raise BadInput(self.source, f"is a {self.adapter.NAME} source: {flags} does not apply to it")
+        landing = self.adapter.land(self.root, self.source, steps_dir=steps_dir, action_key=action_key,
+                                    state_key=state_key, on_step=on_step, **given)
         landing.revision = self.revision
         return landing
 
 
-ADAPTERS = [lerobot]
+ADAPTERS = [lerobot, hdf5, rlds, mcap_bags]
+
+
+def names() -> list[str]:
+    return [a.NAME for a in ADAPTERS]
 
 
 def register_adapter(module) -> None:
-    """Add an adapter: a module (or object) with NAME, detect(path), fingerprint(path), land(...)."""
+    """Add an adapter: a module (or object) with NAME, OPTIONS, detect(path), fingerprint(path), land(...)."""
     if module not in ADAPTERS:
         ADAPTERS.insert(0, module)
 
 
-def resolve(source: str) -> Resolved:
-    """Find the adapter for ``source``; download Hub datasets first. Raises BadInput."""
+def _by_name(name: str, source: str):
+    for adapter in ADAPTERS:
+        if adapter.NAME == name:
+            return adapter
+    raise BadInput(source, f"--format {name} is not a format Calibra reads (formats: {', '.join(names())})")
+
+
+def resolve(source: str, format: str | None = None) -> Resolved:
+    """Find the adapter for ``source`` (``format`` forces one); download Hub datasets first. Raises BadInput."""
     source = str(source)
     hub_id = hub.parse_hub_id(source)
     if hub_id is not None:
@@ -47,9 +65,21 @@ def resolve(source: str) -> Resolved:
     path = Path(source).expanduser()
     if not path.exists():
         raise BadInput(source, "no such file or folder")
-    for adapter in ADAPTERS:
-        if adapter.detect(path):
-            return Resolved(source, str(path.resolve()), path.resolve(), adapter)
+    resolved = path.resolve()
+    if format is not None:
+        adapter = _by_name(format, source)
+        if not adapter.detect(path):
+            raise BadInput(source, f"is not a {format} source")
+        return Resolved(source, str(resolved), resolved, adapter)
+    found = [a for a in ADAPTERS if a.detect(path)]
+    if found and found[0] is lerobot:
+        found = found[:1]  # a LeRobot folder's meta/info.json says what it is, whatever else lies in it
+    if len(found) > 1:
+        raise BadInput(source, f"holds files of several formats ({', '.join(a.NAME for a in found)}): "
+                               "choose one with --format")
+    if found:
+        return Resolved(source, str(resolved), resolved, found[0])
     if path.is_dir():
-        raise BadInput(source, "is not a dataset Calibra can read (no meta/info.json: not a LeRobot dataset)")
-    raise BadInput(source, f"unknown format '{path.suffix or path.name}'")
+        raise BadInput(source, "is not a dataset Calibra can read (no meta/info.json, HDF5, TFDS features.json "
+                               "or MCAP file in it)")
+    raise BadInput(source, f"unknown format '{path.suffix or path.name}' (formats: {', '.join(names())})")

@@ -11,8 +11,9 @@ from calibra.reports.audit import POLICY_CHUNKS
 
 
 @common.handle_errors
+@common.source_options()
 def audit(
-    dataset: Annotated[str, typer.Argument(help="A LeRobot folder or a Hub ID (lerobot/pusht).")],
+    dataset: common.Source,
     json_out: common.JsonFlag = False,
     workspace: common.Workspace = None,
     action_key: common.ActionKey = None,
@@ -22,6 +23,7 @@ def audit(
         help="act, diffusion, gr00t or pi0: list episodes shorter than its action chunk.")] = None,
     gripper_dims: common.GripperDims = None,
     sigma_limit: common.SigmaLimit = None,
+    source_options: dict | None = None,
 ) -> None:
     """Audit a dataset: summary, metric means with 95% intervals, findings, outlier episodes.
 
@@ -32,7 +34,8 @@ def audit(
     started = time.perf_counter()
     with common.progress(not json_out) as step:
         ds = open_dataset(dataset, workspace, action_key, state_key, on_step=step,
-                          gripper_dims=common.parse_dims(gripper_dims), sigma_limit=sigma_limit)
+                          gripper_dims=common.parse_dims(gripper_dims), sigma_limit=sigma_limit,
+                          source_options=source_options)
         report = ds.audit(outlier_limit=outliers, policy=policy)
         ds.close()
     report["elapsed_s"] = time.perf_counter() - started

@@ -1,6 +1,7 @@
 """What every command shares: the error handler, the consoles, dataset options, JSON output."""
 
 import functools
+import inspect
 import json
 import math
 import os
@@ -10,6 +11,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
 from calibra.errors import CalibraError
 from calibra.exit_codes import ExitCode
@@ -17,6 +19,8 @@ from calibra.exit_codes import ExitCode
 out = Console(soft_wrap=False)
 err = Console(stderr=True)
 
+Source = Annotated[str, typer.Argument(
+    help="A LeRobot folder, a Hub ID (lerobot/pusht), an HDF5 file or folder, a TFDS folder, or MCAP bags.")]
 Workspace = Annotated[str | None, typer.Option("--workspace", envvar="CALIBRA_HOME",
                                                help="Workspace folder (default ~/.cache/calibra).")]
 ActionKey = Annotated[str | None, typer.Option("--action-key", help="Source column to use as the action.")]
@@ -26,6 +30,49 @@ GripperDims = Annotated[str | None, typer.Option(
     "--gripper-dims", help="0-based action dimensions that are grippers, e.g. 6,13 (default: named 'gripper').")]
 SigmaLimit = Annotated[float | None, typer.Option("--sigma-limit", min=0.5,
                                                   help="Jerk-spike threshold in MADs (default 5).")]
+
+
+# How to read a source that is not LeRobot: flag name -> (parameter name, type, help).
+SOURCE_FLAGS = (
+    ("--format", "format", str | None, "Force the source format: lerobot, hdf5, rlds or mcap (default: detected)."),
+    ("--fps", "fps", float | None, "Control rate in Hz where the source stores none (HDF5, RLDS) or to declare "
+                                   "the nominal rate of an MCAP bag."),
+    ("--obs-key-pos", "obs_key_pos", str | None, "HDF5: obs dataset holding the end-effector position; with "
+                                                 "--obs-key-quat it makes the state."),
+    ("--obs-key-quat", "obs_key_quat", str | None, "HDF5: obs dataset holding the end-effector quaternion."),
+    ("--state-topic", "state_topic", str | None, "MCAP: the JointState topic that is the state."),
+    ("--action-topic", "action_topic", str | None, "MCAP: the command topic that is the action."),
+    ("--split-gap-s", "split_gap_s", float | None, "MCAP: start a new episode after a gap this long in the state."),
+    ("--split-topic", "split_topic", str | None, "MCAP: start a new episode at each message on this topic."),
+)
+
+
+def source_options(format_flag: str = "--format"):
+    """Give a command the flags of SOURCE_FLAGS; it receives their values as one dict, ``source_options``.
+
+    typer reads a command's signature, so the wrapper's signature is the command's plus these flags
+    (``format_flag`` renames --format where a command already uses it for its output).
+    """
+
+    def decorate(command):
+        signature = inspect.signature(command)
+        kept = [p for p in signature.parameters.values() if p.name != "source_options"]
+        added = []
+        for flag, name, kind, help_text in SOURCE_FLAGS:
+            option = typer.Option(format_flag if name == "format" else flag, help=help_text,
+                                  rich_help_panel="Reading other formats")
+            added.append(inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=None,
+                                           annotation=Annotated[kind, option]))
+
+        @functools.wraps(command)
+        def wrapper(*args, **kwargs):
+            options = {name: kwargs.pop(name, None) for _, name, _, _ in SOURCE_FLAGS}
+            return command(*args, source_options=options, **kwargs)
+
+        wrapper.__signature__ = signature.replace(parameters=kept + added)
+        return wrapper
+
+    return decorate
 
 
 def parse_dims(text: str | None) -> list[int] | None:
@@ -72,12 +119,22 @@ def handle_errors(command):
 
 @contextmanager
 def progress(enabled: bool = True):
-    """Yield a function that shows the current step of long work on stderr (a spinner on a TTY)."""
+    """Yield ``step(message, done=None, total=None)`` that shows long work on stderr, on a TTY only.
+
+    Counted work (``total`` given) gets a bar with done/total; other steps a spinner.
+    """
     if not enabled or not sys.stderr.isatty():
-        yield lambda message: None
+        yield lambda message, done=None, total=None: None
         return
-    with err.status("working…") as status:
-        yield lambda message: status.update(message)
+    columns = (SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    with Progress(*columns, console=err, transient=True) as bar:
+        task = bar.add_task("working…", total=None)
+
+        def step(message: str, done: int | None = None, total: int | None = None) -> None:
+            bar.update(task, description=message, completed=done or 0, total=total)
+
+        yield step
 
 
 def _json_default(value):

@@ -1,8 +1,6 @@
 """calibra land SOURCE: land a source and say where its catalog is."""
 
-from typing import Annotated
 
-import typer
 
 from calibra.cli import common
 from calibra.dataset import open_dataset
@@ -10,19 +8,21 @@ from calibra.engine.catalog import LANDING_VIEWS, METRIC_VIEWS
 
 
 @common.handle_errors
+@common.source_options()
 def land(
-    source: Annotated[str, typer.Argument(help="A LeRobot folder or a Hub ID.")],
+    source: common.Source,
     json_out: common.JsonFlag = False,
     workspace: common.Workspace = None,
     action_key: common.ActionKey = None,
     state_key: common.StateKey = None,
+    source_options: dict | None = None,
 ) -> None:
     """Land a source (or reuse its landing) and print its workspace folder and views.
 
     Example: calibra land lerobot/pusht && duckdb ~/.cache/calibra/datasets/lerobot__pusht-*/calibra.duckdb
     """
     with common.progress(not json_out) as step:
-        ds = open_dataset(source, workspace, action_key, state_key, on_step=step)
+        ds = open_dataset(source, workspace, action_key, state_key, on_step=step, source_options=source_options)
     result = {
         "workspace": str(ds.workspace),
         "database": str(ds.workspace / "calibra.duckdb"),

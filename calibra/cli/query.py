@@ -59,6 +59,7 @@ def _write(table: pa.Table, fmt: str, out: Path | None) -> None:
 
 
 @common.handle_errors
+@common.source_options(format_flag="--source-format")
 def query(
     dataset: Annotated[str | None, typer.Argument(help="A dataset (folder or Hub ID); with --all, the SQL.")] = None,
     sql: Annotated[str | None, typer.Argument(help="The SQL; '-' reads it from stdin.")] = None,
@@ -70,6 +71,7 @@ def query(
     workspace: common.Workspace = None,
     action_key: common.ActionKey = None,
     state_key: common.StateKey = None,
+    source_options: dict | None = None,
 ) -> None:
     """Run SQL over a dataset's views: steps, episodes, episode_metrics, dataset_metrics,
     flags, outliers, findings, timing, metrics_catalog.
@@ -95,7 +97,7 @@ def query(
         table = run_sql_all(workspace, sql, params)
     else:
         with common.progress() as step:
-            ds = open_dataset(dataset, workspace, action_key, state_key, on_step=step)
+            ds = open_dataset(dataset, workspace, action_key, state_key, on_step=step, source_options=source_options)
         try:
             table = run_sql(ds.con, sql, params)
         finally:

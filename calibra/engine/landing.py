@@ -5,6 +5,9 @@ nothing a later run mistakes for a finished one. An unchanged fingerprint reuses
 """
 
 import json
+import os
+import shutil
+import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -85,23 +88,41 @@ def _dataset_json(resolved, landing: Landing, fingerprint: str, options: dict) -
     }
 
 
+def _swap_steps(folder: Path, staging: Path, landing: Landing) -> None:
+    """Move freshly written steps/ into place (or drop the old one when this format writes none)."""
+    final = folder / ws.STEPS_DIR
+    old = folder / f".{ws.STEPS_DIR}.old-{os.getpid()}"
+    if final.exists():
+        os.replace(final, old)
+    written = [p for p in landing.data_files if staging in p.parents]
+    if written:
+        os.replace(staging, final)
+        landing.data_files = [final / p.relative_to(staging) if p in written else p for p in landing.data_files]
+    shutil.rmtree(old, ignore_errors=True)
+
+
 def land(source: str, workspace=None, action_key: str | None = None, state_key: str | None = None,
-         on_step=None, gripper_dims=None, sigma_limit: float | None = None) -> Landed:
+         on_step=None, gripper_dims=None, sigma_limit: float | None = None,
+         source_options: dict | None = None) -> Landed:
     """Land ``source`` (or reuse its landing) and return its workspace folder and dataset.json.
 
     Args:
         source: a local dataset or a Hub ID.
         workspace: overrides $CALIBRA_HOME.
         action_key, state_key: the source columns to use as ``action`` and ``state``.
-        on_step: called with a description of each long step.
+        on_step: called with a description of each long step (and ``done``/``total`` where counted).
         gripper_dims: 0-based action dimensions that are grippers (default: named "gripper").
         sigma_limit: the jerk-spike threshold in MADs (default 5).
+        source_options: ``format`` to force an adapter, and that adapter's own options (``fps``,
+            ``obs_key_pos``, ``state_topic``, …); None values are unset.
     """
-    resolved = registry.resolve(source)
+    source_options = {k: v for k, v in (source_options or {}).items() if v is not None}
+    adapter_options = {k: v for k, v in source_options.items() if k != "format"}
+    resolved = registry.resolve(source, source_options.get("format"))
     folder = ws.dataset_folder(ws.home(workspace), resolved.identity, _display_name(resolved))
     options = {"action_key": action_key, "state_key": state_key,
                "gripper_dims": sorted(gripper_dims) if gripper_dims is not None else None,
-               "sigma_limit": sigma_limit}
+               "sigma_limit": sigma_limit, "source": source_options}
     fingerprint = resolved.fingerprint()
     info_path = folder / ws.DATASET_JSON
     if info_path.exists():
@@ -110,8 +131,16 @@ def land(source: str, workspace=None, action_key: str | None = None, state_key: 
             return Landed(folder, previous, reused=True)
     if on_step:
         on_step(f"landing {source}")
-    landing = resolved.land(action_key=action_key, state_key=state_key)
     folder.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{ws.STEPS_DIR}.", suffix=".tmp", dir=folder))
+    try:
+        landing = resolved.land(steps_dir=staging, action_key=action_key, state_key=state_key, on_step=on_step,
+                                **adapter_options)
+        # From here the old landing is no longer valid: without dataset.json nothing reuses it.
+        info_path.unlink(missing_ok=True)
+        _swap_steps(folder, staging, landing)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     ws.write_parquet(folder / ws.EPISODES_PARQUET, landing.episodes)
     ws.write_parquet(folder / ws.FINDINGS_PARQUET, _findings_table(landing))
     info = _dataset_json(resolved, landing, fingerprint, options)

@@ -34,7 +34,8 @@ def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
 
 
 def open_catalog(source: str, workspace=None, action_key=None, state_key=None, on_step=None,
-                 macro_dir: Path | None = None, gripper_dims=None, sigma_limit=None) -> Catalog:
+                 macro_dir: Path | None = None, gripper_dims=None, sigma_limit=None,
+                 source_options: dict | None = None) -> Catalog:
     """Land (or reuse) ``source``, materialise what changed, and return its catalog.
 
     Args:
@@ -43,9 +44,10 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         action_key, state_key: the source columns to use as ``action`` and ``state``.
         on_step: called with a short description of each long step, for progress display.
         macro_dir: a macros/ folder to use instead of the shipped one.
-        gripper_dims, sigma_limit: see :func:`calibra.engine.landing.land`.
+        gripper_dims, sigma_limit, source_options: see :func:`calibra.engine.landing.land`.
     """
-    landed = landing.land(source, workspace, action_key, state_key, on_step, gripper_dims, sigma_limit)
+    landed = landing.land(source, workspace, action_key, state_key, on_step, gripper_dims, sigma_limit,
+                          source_options)
     registry = macros.scan(macro_dir)
     folder, info = landed.folder, landed.info
     if landed.reused and _up_to_date(folder, info, registry):
