@@ -45,11 +45,19 @@ def _findings_table(landing: Landing) -> pa.Table:
 
 
 def _gripper_dims(landing: Landing, requested) -> list[int]:
-    """0-based action dimensions that are grippers: as requested, else those named "gripper"."""
+    """0-based action dimensions that are grippers: as requested, else those named "gripper".
+
+    Where the action has no names (a command array) but the state does and is as wide, the
+    state's names say which dimension is which.
+    """
     if requested is not None:
         return sorted({int(d) for d in requested})
-    action = next((f for f in landing.features if f.name == landing.action_key), None)
-    return [i for i, name in enumerate((action.names if action else None) or []) if "gripper" in name.lower()]
+    by_name = {f.name: f for f in landing.features}
+    action, state = by_name.get(landing.action_key), by_name.get(landing.state_key)
+    names = action.names if action else None
+    if not names and state and state.names and len(state.names) == landing.action_dim:
+        names = state.names
+    return [i for i, name in enumerate(names or []) if "gripper" in name.lower()]
 
 
 def _dataset_json(resolved, landing: Landing, fingerprint: str, options: dict) -> dict:
