@@ -29,15 +29,37 @@ COMMAND_SCHEMAS = JOINT_STATE_SCHEMAS + (
 )
 COMMAND_WORDS = re.compile(r"action|command|cmd|target|goal|desired|leader|teleop", re.IGNORECASE)
 VECTOR_FIELDS = ("position", "data", "positions")
+MAGIC = b"\x89MCAP0\r\n"
+READ_ERRORS = (OSError, ValueError, EOFError, KeyError, AssertionError)  # what a damaged stream raises
 
 
 def _mcap():
     try:
         from mcap.exceptions import McapError
-        from mcap.reader import make_reader
+        from mcap.reader import NonSeekingReader, make_reader
     except ImportError:
         raise CalibraError("reading MCAP needs mcap: pip install 'calibra-robotics[mcap]'") from None
-    return make_reader, McapError
+
+    def reader_for(fh, complete: bool):
+        # A bag whose recorder died has no footer: read it front to back, as far as it goes.
+        return make_reader(fh) if complete else NonSeekingReader(fh)
+
+    return reader_for, McapError
+
+
+def _why(exc: Exception) -> str:
+    text = str(exc).strip()
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _complete(path: Path) -> bool:
+    """Whether the file ends with MCAP's magic, i.e. its recorder closed it."""
+    try:
+        with open(path, "rb") as fh:
+            fh.seek(-len(MAGIC), 2)
+            return fh.read() == MAGIC
+    except OSError:
+        return False
 
 
 def _files(path: Path) -> list[Path]:
@@ -61,28 +83,37 @@ class _Topic:
         self.name, self.schema, self.encoding, self.count = name, schema, encoding, count
 
 
-def _topics(path: Path, make_reader, McapError) -> dict[str, _Topic]:
-    """Every channel of a bag: schema name, message encoding and message count (from the summary)."""
+def _topics(path: Path, reader_for, McapError) -> dict[str, _Topic]:
+    """Every channel of a bag: schema name, message encoding and message count.
+
+    The summary section says it all; a bag without one (unfinished, or written without it) is
+    scanned, as far as it can be read.
+    """
+    counts: dict[str, _Topic] = {}
     try:
         with open(path, "rb") as fh:
-            reader = make_reader(fh)
-            summary = reader.get_summary()
-            if summary is None:  # no summary section: scan the message headers
-                counts: dict[str, _Topic] = {}
-                for schema, channel, _ in reader.iter_messages():
-                    t = counts.setdefault(channel.topic, _Topic(channel.topic, schema.name if schema else "",
-                                                                channel.message_encoding, 0))
-                    t.count += 1
-                return counts
-            stats = summary.statistics.channel_message_counts if summary.statistics else {}
-            out = {}
-            for cid, ch in summary.channels.items():
-                schema = summary.schemas.get(ch.schema_id)
-                out[ch.topic] = _Topic(ch.topic, schema.name if schema else "", ch.message_encoding,
-                                       stats.get(cid) if summary.statistics else None)
-            return out
-    except (McapError, OSError, ValueError, EOFError) as exc:
-        raise BadInput(path, f"cannot be read as MCAP ({type(exc).__name__}: {exc})") from None
+            reader = reader_for(fh, _complete(path))
+            summary = reader.get_summary() if _complete(path) else None
+            if summary is not None:
+                stats = summary.statistics.channel_message_counts if summary.statistics else {}
+                out = {}
+                for cid, ch in summary.channels.items():
+                    schema = summary.schemas.get(ch.schema_id)
+                    out[ch.topic] = _Topic(ch.topic, schema.name if schema else "", ch.message_encoding,
+                                           stats.get(cid) if summary.statistics else None)
+                return out
+            for schema, channel, _ in reader.iter_messages(log_time_order=False):
+                t = counts.setdefault(channel.topic, _Topic(channel.topic, schema.name if schema else "",
+                                                            channel.message_encoding, 0))
+                t.count += 1
+    except (McapError, *READ_ERRORS) as exc:
+        if not counts:
+            problem = ("is truncated: it has no MCAP footer and no complete message before the cut"
+                       if not _complete(path) else f"cannot be read as MCAP ({_why(exc)})")
+            raise BadInput(path, problem) from None
+    if not counts:
+        raise BadInput(path, "holds no message (an empty or unfinished MCAP file)")
+    return counts
 
 
 def _choose_topics(path: Path, topics: dict[str, _Topic], state_topic, action_topic) -> tuple[str, str]:
@@ -169,13 +200,13 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
     """Stream MCAP bags into ``steps_dir``; raise BadInput when they hold no usable joint states."""
     if action_key or state_key:
         raise BadInput(source, "is an MCAP source: choose topics with --state-topic / --action-topic")
-    make_reader, McapError = _mcap()
+    reader_for, McapError = _mcap()
     root = Path(root)
     files = _files(root)
     if not files:
         raise BadInput(root, "holds no .mcap file")
     base = root if root.is_dir() else root.parent
-    first_topics = _topics(files[0], make_reader, McapError)
+    first_topics = _topics(files[0], reader_for, McapError)
     state_topic, action_topic = _choose_topics(files[0], first_topics, state_topic, action_topic)
     if split_topic and split_topic not in first_topics:
         raise BadInput(files[0], f"has no topic '{split_topic}' for --split-topic")
@@ -188,9 +219,15 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
             on_step(f"landing {path.name}", done=i, total=len(files))
         rel = str(path.relative_to(base)) if path != base else path.name
         wanted = [state_topic, action_topic] + ([split_topic] if split_topic else [])
+        complete = _complete(path)
+        if not complete:
+            findings.append(Finding("unfinished_bag", CRITICAL,
+                                    f"{rel} has no MCAP footer (the recorder did not close it); read front to back "
+                                    "as far as it goes", scope="file", file=rel))
         try:
             with open(path, "rb") as fh:
-                for schema, channel, message in make_reader(fh).iter_messages(topics=wanted, log_time_order=True):
+                reader = reader_for(fh, complete)
+                for schema, channel, message in reader.iter_messages(topics=wanted, log_time_order=complete):
                     if channel.topic == split_topic:
                         state.flush(rel)
                         continue
@@ -199,11 +236,11 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
                         state.add_action(message.log_time, msg)
                     if channel.topic == state_topic:
                         state.add_state(message.log_time, msg, rel)
-        except (McapError, OSError, ValueError, EOFError) as exc:
+        except (McapError, *READ_ERRORS) as exc:
             if len(files) == 1 and not state.frames_seen:
-                raise BadInput(path, f"cannot be read as MCAP ({type(exc).__name__}: {exc})") from None
+                raise BadInput(path, f"cannot be read as MCAP ({_why(exc)})") from None
             findings.append(Finding("unreadable_file", CRITICAL,
-                                    f"{rel} cannot be read to the end ({type(exc).__name__}: {exc}); "
+                                    f"{rel} cannot be read to the end ({_why(exc)}); "
                                     "the messages after that point are missing", scope="file", file=rel))
         state.flush(rel, bag_end=True)
     if on_step:
@@ -280,8 +317,16 @@ class _Stream:
             self.current.action.append(ep.action[-1])
         if not ep.state_t:
             return
-        state_t = np.asarray(ep.state_t, dtype=np.int64)
-        held = np.searchsorted(np.asarray(ep.action_t, dtype=np.int64), state_t, side="right") - 1
+        # An unfinished bag is read in file order, not log-time order: sort both streams.
+        state_order = np.argsort(np.asarray(ep.state_t, dtype=np.int64), kind="stable")
+        action_order = np.argsort(np.asarray(ep.action_t, dtype=np.int64), kind="stable")
+        ep.state = [ep.state[i] for i in state_order]
+        ep.velocity = [ep.velocity[i] for i in state_order]
+        ep.effort = [ep.effort[i] for i in state_order]
+        ep.action = [ep.action[i] for i in action_order]
+        state_t = np.asarray(ep.state_t, dtype=np.int64)[state_order]
+        action_t = np.asarray(ep.action_t, dtype=np.int64)[action_order]
+        held = np.searchsorted(action_t, state_t, side="right") - 1
         keep = held >= 0
         self.skipped += int((~keep).sum())
         if not keep.any():

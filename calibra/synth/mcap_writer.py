@@ -40,7 +40,7 @@ def _stamp(ns: int) -> dict:
 
 def write_bag(episodes: list[Episode], path: Path, gap_s: float = 5.0, image_shape: tuple[int, int] | None = None,
               state_topic: str = "/joint_states", action_topic: str = "/joint_command", marker_topic: str | None = None,
-              seed: int = 0) -> Path:
+              chunk_size: int = 1 << 20, seed: int = 0) -> Path:
     """Write ``episodes`` into one bag, each starting ``gap_s`` after the previous one ended.
 
     Log times are the episodes' timestamps in nanoseconds; the command of each frame is logged at
@@ -52,7 +52,7 @@ def write_bag(episodes: list[Episode], path: Path, gap_s: float = 5.0, image_sha
     rng = np.random.default_rng(seed)
     names = [f"joint_{i}" for i in range(episodes[0].state.shape[1] - 1)] + ["gripper"]
     with open(path, "wb") as fh:
-        writer = Writer(fh)
+        writer = Writer(fh, chunk_size=chunk_size)
         joint_state = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE + _HEADER)
         command = writer.register_msgdef("std_msgs/msg/Float64MultiArray", FLOAT64_MULTI_ARRAY)
         image = writer.register_msgdef("sensor_msgs/msg/Image", IMAGE + _HEADER) if image_shape else None
