@@ -197,7 +197,7 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
     shards = _ordered_shards(folder)
     writer = canonical.StepsWriter(steps_dir, rate)
     index = 0
-    unended = truncated_inside = 0
+    unended = truncated_inside = misplaced_first = 0
     for s, (split, shard) in enumerate(shards):
         if on_step:
             on_step(f"landing {shard.name}", done=s, total=len(shards))
@@ -219,6 +219,9 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
                                             scope="episode", episode_index=index, file=rel))
                     index += 1
                     continue
+                first = steps.get("is_first")
+                if first is not None and n and (not first[0] or first[1:].any()):
+                    misplaced_first += 1
                 n, cut = _episode_end(steps, n)
                 if n and not cut and "is_last" in steps and not steps["is_last"][n - 1]:
                     unended += 1
@@ -237,6 +240,9 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
     if truncated_inside:
         findings.append(Finding("episode_end", WARNING,
                                 f"{truncated_inside} episodes hold steps after is_last; those steps were dropped"))
+    if misplaced_first:
+        findings.append(Finding("episode_start", WARNING,
+                                f"{misplaced_first} episodes do not start with exactly one is_first step at step 0"))
     declared = _declared(folder)
     if declared.get("total_episodes") not in (None, index):
         findings.append(Finding("metadata", WARNING, f"{DATASET_INFO_JSON} declares {declared['total_episodes']} "

@@ -13,7 +13,7 @@ def _image(rng: np.random.Generator, n: int, shape: tuple[int, ...]) -> np.ndarr
 
 
 def write_robomimic(episodes: list[Episode], path: Path, fps: float | None = 50.0,
-                    image_shape: tuple[int, ...] | None = None, seed: int = 0) -> Path:
+                    image_shape: tuple[int, ...] | None = None, compress_images: bool = True, seed: int = 0) -> Path:
     """One file, ``data/demo_N/{actions, obs/joint_pos, obs/joint_vel, obs/agentview_image}``.
 
     Args:
@@ -21,6 +21,7 @@ def write_robomimic(episodes: list[Episode], path: Path, fps: float | None = 50.
         path: the .hdf5 file to create.
         fps: stored as env_args.env_kwargs.control_freq (None stores no rate, as Isaac Lab does).
         image_shape: (H, W, C) of a per-frame camera image, None for none.
+        compress_images: store images gzip-compressed in one chunk per frame (else contiguous).
         seed: for the image pixels.
     """
     import h5py
@@ -40,8 +41,9 @@ def write_robomimic(episodes: list[Episode], path: Path, fps: float | None = 50.
             demo.create_dataset("obs/joint_vel", data=np.gradient(ep.state, axis=0).astype(np.float32))
             demo.create_dataset("rewards", data=np.zeros(len(ep.action), np.float32))
             if image_shape:
-                demo.create_dataset("obs/agentview_image", data=_image(rng, len(ep.action), image_shape),
-                                    chunks=(1, *image_shape), compression="gzip", compression_opts=1)
+                layout = {"chunks": (1, *image_shape), "compression": "gzip", "compression_opts": 1} \
+                    if compress_images else {}
+                demo.create_dataset("obs/agentview_image", data=_image(rng, len(ep.action), image_shape), **layout)
     return Path(path)
 
 
