@@ -9,6 +9,9 @@ import duckdb
 
 from calibra.engine.open import Catalog, open_catalog
 from calibra.reports import audit as audit_report
+from calibra.reports import profile as profile_report
+from calibra.reports import references
+from calibra.reports import score as score_report
 from calibra.reports.query import run_sql
 
 
@@ -65,6 +68,27 @@ class Dataset:
             policy: act, diffusion, gr00t or pi0: also list episodes shorter than its action chunk.
         """
         return audit_report.audit(self._cat, outlier_limit, policy)
+
+    def _reference(self, reference: str | dict | None) -> dict | None:
+        if reference is None or isinstance(reference, dict):
+            return reference
+        return references.load(reference, self._workspace_root)
+
+    @property
+    def _workspace_root(self) -> Path:
+        return self._cat.folder.parents[1]  # <home>/datasets/<name>
+
+    def score(self, reference: str | dict | None = None) -> dict:
+        """The 0-100 score over four dimensions (``calibra score --json`` prints exactly this).
+
+        Args:
+            reference: a reference profile's name or the profile itself: score against its spread.
+        """
+        return score_report.score(self._cat, self._reference(reference))
+
+    def profile(self, name: str, control_mode: str | None = None, description: str | None = None) -> dict:
+        """This dataset's reference profile (metric means, intervals, spread), as ``calibra profile`` saves it."""
+        return profile_report.profile(self._cat, references.check_name(name), control_mode, description)
 
     def close(self) -> None:
         self._cat.close()

@@ -28,6 +28,8 @@ StateKey = Annotated[str | None, typer.Option("--state-key", help="Source column
 JsonFlag = Annotated[bool, typer.Option("--json", help="Print the report as JSON on stdout.")]
 GripperDims = Annotated[str | None, typer.Option(
     "--gripper-dims", help="0-based action dimensions that are grippers, e.g. 6,13 (default: named 'gripper').")]
+Reference = Annotated[str | None, typer.Option(
+    "--reference", help="A reference profile's name (see `calibra references`).")]
 SigmaLimit = Annotated[float | None, typer.Option("--sigma-limit", min=0.5,
                                                   help="Jerk-spike threshold in MADs (default 5).")]
 
@@ -137,6 +139,20 @@ def progress(enabled: bool = True):
         yield step
 
 
+@contextmanager
+def opened(source: str, workspace, action_key, state_key, source_options, quiet: bool = False, **options):
+    """Open a dataset for a command, with the progress display, and close it afterwards."""
+    from calibra.dataset import open_dataset
+
+    with progress(not quiet) as step:
+        ds = open_dataset(source, workspace, action_key, state_key, on_step=step, source_options=source_options,
+                          **options)
+    try:
+        yield ds
+    finally:
+        ds.close()
+
+
 def _json_default(value):
     return str(value)
 
@@ -154,6 +170,11 @@ def _finite(value):
 def to_json(data) -> str:
     """JSON text with NaN and infinities as null, as strict parsers require."""
     return json.dumps(_finite(data), indent=2, default=_json_default, allow_nan=False)
+
+
+def print_line(text: str) -> None:
+    """Plain text on stdout, never wrapped or styled (badges, Markdown, paths for scripts)."""
+    sys.stdout.write(text + "\n")
 
 
 def print_json(data) -> None:

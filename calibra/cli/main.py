@@ -6,7 +6,7 @@ from typing import Annotated
 import typer
 
 from calibra import __version__
-from calibra.cli import audit, corrupt, demo, land, query
+from calibra.cli import audit, corrupt, demo, land, profile, query, references, score
 
 app = typer.Typer(
     name="calibra",
@@ -22,6 +22,9 @@ app.command(name="query")(query.query)
 app.command(name="demo")(demo.demo)
 app.command(name="land")(land.land)
 app.command(name="corrupt")(corrupt.corrupt)
+app.command(name="score")(score.score)
+app.command(name="profile")(profile.profile)
+app.command(name="references")(references.references)
 
 
 def _version(value: bool) -> None:

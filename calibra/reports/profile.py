@@ -1,0 +1,51 @@
+"""A dataset's reference profile: metric means, intervals and spread, plus what the dataset is."""
+
+import datetime
+
+from calibra import __version__
+from calibra.engine import catalog
+from calibra.engine.open import Catalog
+from calibra.reports.query import run_sql
+
+CONTROL_MODES = ("position", "velocity")
+
+
+def scalar_metrics(cat: Catalog) -> list[str]:
+    """The episode_metrics columns that hold one number per episode."""
+    rows = run_sql(cat.con, "SELECT column_name, column_type FROM (DESCRIBE episode_metrics)").to_pylist()
+    return [r["column_name"] for r in rows if r["column_name"] != "episode_index" and "[]" not in r["column_type"]]
+
+
+def distribution(cat: Catalog) -> list[dict]:
+    """Every metric's mean, 95% interval and 10th / 50th / 90th percentile over episodes."""
+    sql = catalog.render("reports/metric_distribution", metric_columns=scalar_metrics(cat))
+    return run_sql(cat.con, sql).to_pylist()
+
+
+def profile(cat: Catalog, name: str, control_mode: str | None = None, description: str | None = None) -> dict:
+    """The reference profile of an open dataset, as plain data (what references/NAME.json holds)."""
+    info = cat.info
+    level = run_sql(cat.con, "SELECT * FROM dataset_level").to_pylist()[0]
+    metrics = {}
+    for row in distribution(cat):
+        metrics[row.pop("metric")] = row
+    return {
+        "name": name,
+        "description": description,
+        "source": info["source"],
+        "format": info["format"],
+        "format_version": info["format_version"],
+        "robot": info.get("robot"),
+        "control_mode": control_mode or info.get("control_mode") or "unknown",
+        "fps": info["fps"],
+        "action_dim": info.get("action_dim"),
+        "state_dim": info.get("state_dim"),
+        "n_episodes": info["n_episodes"],
+        "n_frames": info["n_frames"],
+        "fingerprint": info.get("fingerprint"),
+        "created": datetime.date.today().isoformat(),
+        "calibra_version": __version__,
+        "macro_versions": info.get("macro_versions", {}),
+        "metrics": metrics,
+        "dataset_level": level,
+    }
