@@ -99,8 +99,12 @@ def handle_errors(command):
     def wrapper(*args, **kwargs):
         try:
             return command(*args, **kwargs)
-        except (typer.Exit, typer.Abort, typer.BadParameter, SystemExit):
+        except (typer.Exit, typer.Abort, SystemExit):
             raise
+        except typer.BadParameter as exc:
+            # A bad flag value is bad input (exit 3): 2 belongs to the verdicts (NOT CERTIFIED, score < 40).
+            err.print(f"[bold red]Error:[/] {exc.format_message()}", highlight=False, markup=True, soft_wrap=True)
+            raise typer.Exit(ExitCode.ERROR) from None
         except CalibraError as exc:
             if debug_enabled():
                 raise

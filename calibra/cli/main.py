@@ -7,6 +7,7 @@ import typer
 
 from calibra import __version__
 from calibra.cli import audit, corrupt, demo, land, profile, query, references, score
+from calibra.exit_codes import ExitCode
 
 app = typer.Typer(
     name="calibra",
@@ -49,6 +50,17 @@ def _with_default_command(argv: list[str]) -> list[str]:
     return argv
 
 
+# typer raises click's UsageError (vendored in recent typer): find the class without naming its module.
+_USAGE_ERROR = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+
+
 def run() -> None:
-    """The console-script entry point."""
-    app(args=_with_default_command(sys.argv[1:]), prog_name="calibra")
+    """The console-script entry point. Usage errors exit 3, as bad input: 1 and 2 are verdicts."""
+    try:
+        code = app(args=_with_default_command(sys.argv[1:]), prog_name="calibra", standalone_mode=False)
+    except _USAGE_ERROR as exc:
+        exc.show()
+        sys.exit(ExitCode.OK if type(exc).__name__ == "NoArgsIsHelpError" else ExitCode.ERROR)
+    except typer.Abort:
+        sys.exit(ExitCode.ERROR)
+    sys.exit(code or 0)

@@ -139,7 +139,7 @@ def test_action_key_option(make_dataset):
 
 def test_bad_format_flag_names_the_option(make_dataset):
     result = invoke("query", make_dataset(n_episodes=3), "SELECT 1", "--format", "xml")
-    assert result.exit_code == 2 and "--format" in result.output
+    assert result.exit_code == 3 and "--format" in result.output
 
 
 @pytest.mark.parametrize("command", ["audit", "land"])
@@ -169,3 +169,12 @@ def test_readme_documents_every_command_and_starts_with_the_two_setup_commands()
     assert "calibra demo" in head and "pytest" in head
     for command in app.registered_commands:
         assert f"calibra {command.name}" in readme, f"README does not document `calibra {command.name}`"
+
+
+def test_the_console_command_exits_3_on_a_usage_error():
+    """1 and 2 are verdicts (certify, score): a mistyped flag must not read as one."""
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "calibra", "audit", "--no-such-flag"], capture_output=True, text=True)
+    assert p.returncode == 3 and "No such option" in p.stderr
