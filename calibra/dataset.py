@@ -9,6 +9,7 @@ import duckdb
 
 from calibra.engine.open import Catalog, open_catalog
 from calibra.reports import audit as audit_report
+from calibra.reports import certify as certify_report
 from calibra.reports import profile as profile_report
 from calibra.reports import references
 from calibra.reports import score as score_report
@@ -85,6 +86,18 @@ class Dataset:
             reference: a reference profile's name or the profile itself: score against its spread.
         """
         return score_report.score(self._cat, self._reference(reference))
+
+    def certify(self, reference: str | dict | None = None, policy: str | None = None,
+                control_mode: str | None = None, strict: bool = False) -> dict:
+        """CERTIFIED / PROVISIONALLY CERTIFIED / NOT CERTIFIED with warnings, failures and remediation.
+
+        Args:
+            reference: a reference profile's name or the profile: also warn where this dataset is worse.
+            policy: act, diffusion, gr00t or pi0: apply that family's thresholds.
+            control_mode: position or velocity (default: the reference's, else position).
+            strict: warnings count as failures.
+        """
+        return certify_report.certify(self._cat, self._reference(reference), policy, control_mode, strict)
 
     def profile(self, name: str, control_mode: str | None = None, description: str | None = None) -> dict:
         """This dataset's reference profile (metric means, intervals, spread), as ``calibra profile`` saves it."""

@@ -6,7 +6,7 @@ from typing import Annotated
 import typer
 
 from calibra import __version__
-from calibra.cli import audit, corrupt, demo, land, profile, query, references, score
+from calibra.cli import audit, certify, corrupt, demo, land, profile, query, references, score
 from calibra.exit_codes import ExitCode
 
 app = typer.Typer(
@@ -24,6 +24,7 @@ app.command(name="demo")(demo.demo)
 app.command(name="land")(land.land)
 app.command(name="corrupt")(corrupt.corrupt)
 app.command(name="score")(score.score)
+app.command(name="certify")(certify.certify)
 app.command(name="profile")(profile.profile)
 app.command(name="references")(references.references)
 

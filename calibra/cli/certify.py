@@ -1,0 +1,65 @@
+"""calibra certify DATASET: the verdict, its reasons and a numbered remediation checklist."""
+
+from typing import Annotated
+
+import typer
+
+from calibra.cli import common
+from calibra.errors import BadInput
+from calibra.reports import references
+from calibra.reports.audit import POLICY_CHUNKS
+from calibra.reports.profile import CONTROL_MODES
+
+VERDICT_STYLE = {"CERTIFIED": "bold green", "PROVISIONALLY CERTIFIED": "bold yellow", "NOT CERTIFIED": "bold red"}
+
+
+def print_certificate(console, result: dict) -> None:
+    against = f", against {result['reference']}" if result["reference"] else ""
+    policy = f", policy {result['policy']}" if result["policy"] else ""
+    console.print(f"[bold]{result['dataset']}[/] ({result['control_mode']} control{policy}{against})")
+    console.print(f"[{VERDICT_STYLE[result['verdict']]}]{result['verdict']}[/]")
+    for note in result["notes"]:
+        console.print(f"[dim]note: {note}[/]")
+    for title, items, style in (("Critical failures", result["failures"], "red"),
+                                ("Warnings", result["warnings"], "yellow")):
+        if items:
+            console.print(f"\n[{style}]{title} ({len(items)})[/]")
+            for item in items:
+                console.print(f"  • {item['message']}", highlight=False)
+    if result["remediation"]:
+        console.print("\n[bold]Remediation[/]")
+        for step in result["remediation"]:
+            console.print(f"  {step}", highlight=False)
+
+
+@common.handle_errors
+@common.source_options()
+def certify(
+    dataset: common.Source,
+    reference: common.Reference = None,
+    policy: Annotated[str | None, typer.Option(help="act, diffusion, gr00t or pi0: that family's thresholds.")] = None,
+    control_mode: Annotated[str | None, typer.Option(
+        "--control-mode", help="position or velocity (default: the reference's, else position).")] = None,
+    strict: Annotated[bool, typer.Option("--strict", help="Warnings count as failures.")] = False,
+    json_out: common.JsonFlag = False,
+    workspace: common.Workspace = None,
+    action_key: common.ActionKey = None,
+    state_key: common.StateKey = None,
+    source_options: dict | None = None,
+) -> None:
+    """Certify a dataset for training: exit 0 CERTIFIED, 1 PROVISIONALLY CERTIFIED, 2 NOT CERTIFIED.
+
+    Example: calibra certify ../shared/data/lerobot_v30_piper_act_grape --policy act --strict
+    """
+    if policy is not None and policy not in POLICY_CHUNKS:
+        raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
+    if control_mode is not None and control_mode not in CONTROL_MODES:
+        raise BadInput(control_mode, f"is not a control mode ({', '.join(CONTROL_MODES)})")
+    profile = references.load(reference, workspace) if reference else None
+    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out) as ds:
+        result = ds.certify(profile, policy, control_mode, strict)
+    if json_out:
+        common.print_json(result)
+    else:
+        print_certificate(common.out, result)
+    raise typer.Exit(result["exit_code"])
