@@ -6,7 +6,7 @@ from typing import Annotated
 import typer
 
 from calibra import __version__
-from calibra.cli import audit, certify, corrupt, demo, land, profile, query, references, score
+from calibra.cli import audit, certify, claims, corrupt, demo, land, profile, query, references, score
 from calibra.exit_codes import ExitCode
 
 app = typer.Typer(
@@ -27,6 +27,7 @@ app.command(name="score")(score.score)
 app.command(name="certify")(certify.certify)
 app.command(name="profile")(profile.profile)
 app.command(name="references")(references.references)
+app.command(name="claims")(claims.claims)
 
 
 def _version(value: bool) -> None:

@@ -30,10 +30,19 @@ def check_name(name: str) -> str:
     return name
 
 
+def shipped() -> dict[str, dict]:
+    """name -> profile for the profiles that ship with calibra (what claims are checked against)."""
+    return _read([data_dir(REFERENCES_DIR)])
+
+
 def all_references(workspace=None) -> dict[str, dict]:
     """name -> profile, shipped ones overridden by the user's of the same name."""
+    return _read(list(reversed(_folders(workspace))))
+
+
+def _read(folders: list[Path]) -> dict[str, dict]:
     found: dict[str, dict] = {}
-    for folder in reversed(_folders(workspace)):
+    for folder in folders:
         for path in sorted(folder.glob("*.json")) if folder.is_dir() else []:
             try:
                 profile = json.loads(path.read_text())
