@@ -10,6 +10,7 @@ import duckdb
 from calibra.engine.open import Catalog, open_catalog
 from calibra.reports import audit as audit_report
 from calibra.reports import certify as certify_report
+from calibra.reports import compare as compare_report
 from calibra.reports import profile as profile_report
 from calibra.reports import references
 from calibra.reports import score as score_report
@@ -98,6 +99,10 @@ class Dataset:
             strict: warnings count as failures.
         """
         return certify_report.certify(self._cat, self._reference(reference), policy, control_mode, strict)
+
+    def compare(self, reference: str | dict) -> dict:
+        """Per-metric yours / reference / delta, claim-backed interpretations and recommended actions."""
+        return compare_report.compare(self._cat, self._reference(reference))
 
     def profile(self, name: str, control_mode: str | None = None, description: str | None = None) -> dict:
         """This dataset's reference profile (metric means, intervals, spread), as ``calibra profile`` saves it."""

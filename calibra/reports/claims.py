@@ -132,10 +132,9 @@ def update(claims: list[dict], references: dict[str, dict]) -> list[str]:
     return changed
 
 
-def for_metric(claims: list[dict], metric: str, profile: dict | None = None) -> list[dict]:
-    """Active claims about ``metric`` (about ``profile``'s class first, when one is given)."""
-    mine = [c for c in claims if c["status"] == "active" and c["metric"] == metric]
-    return sorted(mine, key=lambda c: (profile is None or not in_class(c, profile), c["id"]))
+def for_metric(claims: list[dict], metric: str, profile: dict) -> list[dict]:
+    """Active claims about ``metric`` on the class of datasets ``profile`` belongs to."""
+    return [c for c in claims if c["status"] == "active" and c["metric"] == metric and in_class(c, profile)]
 
 
 def markdown(claims: list[dict]) -> str:

@@ -15,7 +15,7 @@ spread AS (
     WHERE isfinite(value)
     GROUP BY metric
 )
-SELECT dm.metric, mc.analyzer, mc.unit, mc.better, dm.mean, dm.ci_low, dm.ci_high, dm.n_episodes,
+SELECT dm.metric, mc.analyzer, mc.unit, mc.better, mc.negligible, dm.mean, dm.ci_low, dm.ci_high, dm.n_episodes,
        dm.version, s.p10, s.p50, s.p90
 FROM dataset_metrics dm
 JOIN metrics_catalog mc ON mc.name = dm.metric
