@@ -9,6 +9,7 @@ import duckdb
 
 from calibra.engine.open import Catalog, open_catalog
 from calibra.reports import audit as audit_report
+from calibra.reports import card as card_report
 from calibra.reports import certify as certify_report
 from calibra.reports import compare as compare_report
 from calibra.reports import profile as profile_report
@@ -103,6 +104,11 @@ class Dataset:
     def compare(self, reference: str | dict) -> dict:
         """Per-metric yours / reference / delta, claim-backed interpretations and recommended actions."""
         return compare_report.compare(self._cat, self._reference(reference))
+
+    def card(self, reference: str | dict | None = None, policy: str | None = None,
+             control_mode: str | None = None) -> dict:
+        """The Markdown quality card (``markdown``) with the verdict and score it shows."""
+        return card_report.card(self._cat, self._reference(reference), policy, control_mode)
 
     def profile(self, name: str, control_mode: str | None = None, description: str | None = None) -> dict:
         """This dataset's reference profile (metric means, intervals, spread), as ``calibra profile`` saves it."""

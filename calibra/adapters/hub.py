@@ -1,4 +1,5 @@
-"""Hugging Face Hub IDs: download meta/ and data/ Parquet only (never videos/), then read as LeRobot.
+"""Hugging Face Hub IDs: download meta/ and data/ Parquet only (never videos/), then read as LeRobot;
+and the one write calibra makes there, a dataset README's quality card.
 
 ``lerobot/pusht``, ``hf://lerobot/pusht`` and ``hf://datasets/lerobot/pusht`` all name the same
 dataset; ``@revision`` may follow. The Hub cache and ``HF_HUB_OFFLINE`` are huggingface-hub's own.
@@ -6,9 +7,10 @@ dataset; ``@revision`` may follow. The Hub cache and ``HF_HUB_OFFLINE`` are hugg
 
 import os
 import re
+import tempfile
 from pathlib import Path
 
-from calibra.errors import BadInput
+from calibra.errors import BadInput, CalibraError
 
 # What a landing needs from a Hub dataset repo: never videos/ or images/.
 ALLOW_PATTERNS = ["meta/*", "data/*"]
@@ -57,3 +59,30 @@ def download(source: str, repo_id: str, revision: str | None = None) -> tuple[Pa
     except HfHubHTTPError as exc:
         raise BadInput(source, f"the Hub refused the download ({exc})") from None
     return path, path.name
+
+
+def replace_readme(repo_id: str, edit, message: str) -> str:
+    """Rewrite a Hub dataset's README.md as ``edit(current_text)`` says; return the commit's URL.
+
+    A repo without a README gets one. Needs write access (``HF_TOKEN`` or ``hf auth login``).
+    """
+    from huggingface_hub import HfApi
+    from huggingface_hub.errors import EntryNotFoundError, HfHubHTTPError, RepositoryNotFoundError
+
+    if _offline():
+        raise CalibraError(f"cannot update {repo_id} on the Hub while HF_HUB_OFFLINE is set")
+    api = HfApi(endpoint=os.environ.get("HF_ENDPOINT") or None, token=os.environ.get("HF_TOKEN") or None)
+    try:
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                path = api.hf_hub_download(repo_id, "README.md", repo_type="dataset", local_dir=tmp)
+                current = Path(path).read_text(encoding="utf-8")
+        except EntryNotFoundError:
+            current = ""
+        info = api.upload_file(path_or_fileobj=edit(current).encode("utf-8"), path_in_repo="README.md",
+                               repo_id=repo_id, repo_type="dataset", commit_message=message)
+    except RepositoryNotFoundError:
+        raise BadInput(repo_id, "no such dataset on the Hugging Face Hub, or no write access to it") from None
+    except HfHubHTTPError as exc:
+        raise CalibraError(f"the Hub refused to update {repo_id}'s README ({exc})") from None
+    return str(info)

@@ -6,7 +6,7 @@ from typing import Annotated
 import typer
 
 from calibra import __version__
-from calibra.cli import audit, certify, claims, compare, corrupt, demo, land, profile, query, references, score
+from calibra.cli import audit, card, certify, claims, compare, corrupt, demo, land, profile, query, references, score
 from calibra.exit_codes import ExitCode
 
 app = typer.Typer(
@@ -29,6 +29,7 @@ app.command(name="profile")(profile.profile)
 app.command(name="references")(references.references)
 app.command(name="claims")(claims.claims)
 app.command(name="compare")(compare.compare)
+app.command(name="card")(card.card)
 
 
 def _version(value: bool) -> None:

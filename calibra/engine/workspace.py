@@ -53,13 +53,18 @@ def _temp_beside(path: Path) -> Path:
     return Path(tmp)
 
 
-def write_json(path: Path, data) -> None:
-    tmp = _temp_beside(path)
+def write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` under a temporary name, then rename: never half a file."""
+    tmp = _temp_beside(Path(path))
     try:
-        tmp.write_text(json.dumps(data, indent=2, default=str))
+        tmp.write_text(text, encoding="utf-8")
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def write_json(path: Path, data) -> None:
+    write_text(path, json.dumps(data, indent=2, default=str))
 
 
 def write_parquet(path: Path, table: pa.Table, metadata: dict | None = None) -> None:

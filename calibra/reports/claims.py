@@ -125,9 +125,8 @@ def update(claims: list[dict], references: dict[str, dict]) -> list[str]:
         fresh = evidence_from(claim, references)
         if fresh != claim["evidence"]:
             claim["evidence"] = fresh
-            path = Path(claim["path"])
-            ws.write_json(path, {k: v for k, v in claim.items() if k != "path"})
-            path.write_text(path.read_text() + "\n")
+            body = {k: v for k, v in claim.items() if k != "path"}
+            ws.write_text(Path(claim["path"]), json.dumps(body, indent=2) + "\n")
             changed.append(claim["id"])
     return changed
 

@@ -1,0 +1,64 @@
+"""calibra card DATASET: the Markdown quality card; --push puts it in the Hub dataset's README."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from calibra.adapters import hub
+from calibra.cli import common
+from calibra.engine import workspace as ws
+from calibra.errors import BadInput
+from calibra.reports import references
+from calibra.reports.audit import POLICY_CHUNKS
+from calibra.reports.card import replace_card
+from calibra.reports.profile import CONTROL_MODES
+
+
+@common.handle_errors
+@common.source_options()
+def card(
+    dataset: common.Source,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Write the card to FILE (else stdout).")] = None,
+    push: Annotated[bool, typer.Option("--push", help="Put the card in the Hub dataset's README.md "
+                                                      "(replacing an earlier card).")] = False,
+    repo_id: Annotated[str | None, typer.Option(
+        "--repo-id", help="The Hub dataset to push to (default: DATASET when it is a Hub ID).")] = None,
+    reference: common.Reference = None,
+    policy: Annotated[str | None, typer.Option(help="act, diffusion, gr00t or pi0: that family's thresholds.")] = None,
+    control_mode: Annotated[str | None, typer.Option("--control-mode", help="position or velocity.")] = None,
+    json_out: common.JsonFlag = False,
+    workspace: common.Workspace = None,
+    action_key: common.ActionKey = None,
+    state_key: common.StateKey = None,
+    source_options: dict | None = None,
+) -> None:
+    """Write the dataset's quality card: certification badge, score, per-metric status table.
+
+    Example: calibra card lerobot/pusht --push
+    """
+    if policy is not None and policy not in POLICY_CHUNKS:
+        raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
+    if control_mode is not None and control_mode not in CONTROL_MODES:
+        raise BadInput(control_mode, f"is not a control mode ({', '.join(CONTROL_MODES)})")
+    target = repo_id or (hub.parse_hub_id(dataset) or (None,))[0]
+    if push and target is None:
+        raise BadInput(dataset, "is not a Hub dataset: name the repo to push to with --repo-id")
+    profile = references.load(reference, workspace) if reference else None
+    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out) as ds:
+        result = ds.card(profile, policy, control_mode)
+    if out:
+        ws.write_text(out, result["markdown"])
+        result["out"] = str(out)
+    if push:
+        result["commit"] = hub.replace_readme(target, lambda readme: replace_card(readme, result["markdown"]),
+                                              f"Calibra quality card: {result['verdict']}, score {result['score']:.0f}")
+        result["repo_id"] = target
+    if json_out:
+        common.print_json(result)
+    elif not out and not push:
+        common.print_line(result["markdown"].rstrip("\n"))
+    else:
+        for line in ([f"card written to {out}"] if out else []) + ([f"README updated: {result['commit']}"]
+                                                                     if push else []):
+            common.out.print(line, highlight=False)
