@@ -9,11 +9,11 @@ import duckdb
 
 from calibra.engine.open import Catalog, open_catalog
 from calibra.reports import audit as audit_report
+from calibra.reports import audit_html, references
 from calibra.reports import card as card_report
 from calibra.reports import certify as certify_report
 from calibra.reports import compare as compare_report
 from calibra.reports import profile as profile_report
-from calibra.reports import references
 from calibra.reports import score as score_report
 from calibra.reports.query import run_sql
 
@@ -71,6 +71,10 @@ class Dataset:
             policy: act, diffusion, gr00t or pi0: also list episodes shorter than its action chunk.
         """
         return audit_report.audit(self._cat, outlier_limit, policy)
+
+    def audit_html(self, report: dict | None = None, policy: str | None = None) -> str:
+        """The audit as one self-contained HTML page with plots (``calibra audit --html-out``)."""
+        return audit_html.render_html(self._cat, report or self.audit(policy=policy))
 
     def _reference(self, reference: str | dict | None) -> dict | None:
         if reference is None or isinstance(reference, dict):

@@ -1,4 +1,4 @@
--- flags: what is wrong, in one table. Six sources: landing findings (files, totals, lengths),
+-- flags: what is wrong, in one table. Six sources (plus dimensions static across most episodes): landing findings (files, totals, lengths),
 -- integrity counts that are wrong at any size (NaN values, frame index gaps), meta/stats.json
 -- against the data, the dataset clock (timing view), near-duplicate episode pairs, and episodes
 -- that stand out in a metric in the direction the metric calls worse (an outlier in the better
@@ -48,6 +48,20 @@ SELECT 'integrity', 'episode', episode_index, 'frame_index_gaps', frame_index_ga
               frame_index_gaps::BIGINT)
 FROM episode_metrics
 WHERE frame_index_gaps > 0
+{% endif %}{% if 'action_dim_static' in metrics %}UNION ALL
+-- A dimension commanded to one value on more than 80% of steps in more than 80% of the episodes.
+SELECT 'integrity', 'dataset', NULL, 'static_dimension', n_static / n, 0.8, 'warning',
+       printf('action dimension %d keeps its value on more than 80%% of steps in %d of %d episodes: an unused '
+              || 'degree of freedom or a stuck actuator%s', dim - 1, n_static, n,
+              CASE WHEN list_contains(c.gripper_dims, dim) THEN ' (it is a gripper: expected if it rarely moves)'
+                   ELSE '' END)
+FROM (
+    SELECT d.dim, count(*) FILTER (WHERE f.action_dim_static[d.dim] > 0.8) AS n_static, count(*) AS n
+    FROM episode_features f, (SELECT unnest(range(1, {{ action_dim }} + 1)) AS dim) d
+    WHERE f.action_dim_static IS NOT NULL AND len(f.action_dim_static) >= d.dim
+    GROUP BY d.dim
+) s, dataset_constants c
+WHERE n_static > 0.8 * n
 {% endif %}UNION ALL
 SELECT 'outlier', 'episode', episode_index, metric, value, 3.5, 'warning',
        printf('%s = %.4g is %s (modified z %.1f, dataset median %.4g)',

@@ -1,12 +1,13 @@
 """calibra audit DATASET: the diagnostic report."""
 
 import time
+from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from calibra.cli import common, render
-from calibra.dataset import open_dataset
+from calibra.engine import workspace as ws
 from calibra.reports.audit import POLICY_CHUNKS
 
 
@@ -23,6 +24,8 @@ def audit(
         help="act, diffusion, gr00t or pi0: list episodes shorter than its action chunk.")] = None,
     gripper_dims: common.GripperDims = None,
     sigma_limit: common.SigmaLimit = None,
+    html_out: Annotated[Path | None, typer.Option(
+        "--html-out", help="Also write the report as one self-contained HTML page with plots.")] = None,
     source_options: dict | None = None,
 ) -> None:
     """Audit a dataset: summary, metric means with 95% intervals, findings, outlier episodes.
@@ -32,12 +35,12 @@ def audit(
     if policy is not None and policy not in POLICY_CHUNKS:
         raise typer.BadParameter(f"'{policy}' is not one of {', '.join(POLICY_CHUNKS)}", param_hint="--policy")
     started = time.perf_counter()
-    with common.progress(not json_out) as step:
-        ds = open_dataset(dataset, workspace, action_key, state_key, on_step=step,
-                          gripper_dims=common.parse_dims(gripper_dims), sigma_limit=sigma_limit,
-                          source_options=source_options)
+    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out,
+                       gripper_dims=common.parse_dims(gripper_dims), sigma_limit=sigma_limit) as ds:
         report = ds.audit(outlier_limit=outliers, policy=policy)
-        ds.close()
+        if html_out:
+            ws.write_text(html_out, ds.audit_html(report))
+            report["html"] = str(html_out)
     report["elapsed_s"] = time.perf_counter() - started
     if json_out:
         common.print_json(report)

@@ -10,6 +10,7 @@ number from ``calibra audit`` and one from here agree.
 from calibra.metrics.coverage import compute_action_entropy, compute_pca_top2_variance, compute_state_entropy
 from calibra.metrics.integrity import (
     compute_clipping_fraction,
+    compute_dim_static_fraction,
     compute_frozen_state_fraction,
     compute_nan_count,
     compute_stuck_joint_fraction,
@@ -35,7 +36,8 @@ from calibra.metrics.temporal import (
 
 __all__ = [
     "compute_action_entropy", "compute_action_obs_lag", "compute_action_state_divergence",
-    "compute_clipping_fraction", "compute_contact_density", "compute_dropout_rate", "compute_frozen_state_fraction",
+    "compute_clipping_fraction", "compute_contact_density", "compute_dim_static_fraction", "compute_dropout_rate",
+    "compute_frozen_state_fraction",
     "compute_grasp_events", "compute_implied_dropout_rate", "compute_jerk_spike_rate", "compute_jitter_cv",
     "compute_ldlj", "compute_nan_count", "compute_pca_top2_variance", "compute_sparc",
     "compute_state_entropy", "compute_static_fraction", "compute_stuck_joint_fraction",

@@ -28,6 +28,25 @@ def compute_zero_variance_dims(x) -> int:
     return int(zero_variance_dims_batch(Batch.one(x))[0])
 
 
+def dim_static_fraction_batch(b: Batch) -> np.ndarray:
+    """Per episode and dimension: the share of frame-to-frame steps where the value does not change
+    ((E, D); NaN for an episode of one frame)."""
+    x, seg, n = b.x, b.seg, b.n
+    step = np.zeros(x.shape[0], dtype=bool)
+    step[1:] = seg[1:] == seg[:-1]
+    same = np.zeros(x.shape, dtype=np.float64)
+    same[1:] = (x[1:] == x[:-1]) & step[1:, None]
+    steps = sg.reduce(np.add, step.astype(np.float64), seg, n, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return sg.reduce(np.add, same, seg, n, 0.0) / steps[:, None]
+
+
+def compute_dim_static_fraction(x) -> np.ndarray:
+    """The share of steps on which each dimension keeps its value: near 1, an unused degree of
+    freedom or a stuck actuator."""
+    return dim_static_fraction_batch(Batch.one(x))[0]
+
+
 def frozen_state_fraction_batch(actions: Batch, states: np.ndarray) -> np.ndarray:
     da, sd = sg.diff(actions.x, actions.seg)
     ds, _ = sg.diff(states, actions.seg)

@@ -168,26 +168,39 @@ PAIR_METRICS = {
 STATE_METRICS = {
     "state_entropy_bits_per_dim": lambda b, k: _entropy(b, k.state_low, k.state_high),
 }
-SIGNATURE = "action_signature"
+# field -> function of the actions Batch giving a vector per episode ((E, k)); k must not depend
+# on the episode (it is a multiple of the action width).
+ACTION_VECTORS = {
+    "action_signature": coverage.signature_batch,
+    "action_dim_static": integrity.dim_static_fraction_batch,
+}
 
 RESULT_TYPE = pa.struct([(name, pa.float64()) for name in (*ACTION_METRICS, *PAIR_METRICS, *STATE_METRICS)]
-                        + [(SIGNATURE, pa.list_(pa.float64()))])
+                        + [(name, pa.list_(pa.float64())) for name in ACTION_VECTORS])
 
 
-def _family(episodes: Episodes, metrics: dict, call, extra=None) -> dict:
+def _family(episodes: Episodes, metrics: dict, call, vectors: dict | None = None) -> dict:
     """Every metric of one family, each chunk decoded once for all of them: name -> Arrow column
-    (and, under SIGNATURE, the per-episode rows of ``extra``, a vector-valued feature)."""
-    names = list(metrics)
+    (and, for each of ``vectors``, its per-episode rows as a list column)."""
+    names, vectors = list(metrics), vectors or {}
+    widths: dict[str, int] = {}
 
     def chunk(b, rest):
         columns = [call(metrics[name], b, rest) for name in names]
-        return np.column_stack(columns + ([extra(b, rest)] if extra else []))
+        for name, vector in vectors.items():
+            rows = vector(b)
+            widths[name] = rows.shape[1]
+            columns.append(rows)
+        return np.column_stack(columns)
 
     stacked = episodes.per_chunk(chunk)
     stacked = stacked.reshape(episodes.n, -1) if episodes.n else np.empty((0, len(names)))
     out = {name: episodes.scatter(stacked[:, i]) for i, name in enumerate(names)}
-    if extra:
-        out[SIGNATURE] = stacked[:, len(names):]
+    start = len(names)
+    for name in vectors:
+        width = widths.get(name, 0)
+        out[name] = episodes.scatter(stacked[:, start:start + width], pa.list_(pa.float64()))
+        start += width
     return out
 
 
@@ -200,9 +213,7 @@ def trajectory_metrics(timestamps, actions, states, fps, jerk_sigma, gripper_dim
     """
     k = Constants(fps, jerk_sigma, gripper_dims, action_low, action_high, state_low, state_high)
     acts = Episodes(timestamps, actions)
-    fields = _family(acts, ACTION_METRICS, lambda metric, b, rest: metric(b, k),
-                     extra=lambda b, rest: coverage.signature_batch(b))
-    fields[SIGNATURE] = acts.scatter(fields.pop(SIGNATURE), pa.list_(pa.float64()))
+    fields = _family(acts, ACTION_METRICS, lambda metric, b, rest: metric(b, k), vectors=ACTION_VECTORS)
     fields.update(_family(Episodes(timestamps, actions, states), PAIR_METRICS,
                           lambda metric, b, rest: metric(b, rest[0], k)))
     fields.update(_family(Episodes(timestamps, states), STATE_METRICS, lambda metric, b, rest: metric(b, k)))

@@ -34,6 +34,11 @@ def rules() -> list[dict]:
     return _csv(RULES_CSV)
 
 
+def finding_remedies() -> dict[str, str]:
+    """check -> what to do about a finding of that kind."""
+    return {r["check"]: r["remediation"] for r in _csv(FINDING_REMEDIATION_CSV)}
+
+
 def _item(rule: str, metric, message: str, remediation: str, episodes=None, value=None, threshold=None) -> dict:
     return {"rule": rule, "metric": metric, "message": message, "remediation": remediation,
             "episodes": list(episodes or []), "value": value, "threshold": threshold}
@@ -60,7 +65,7 @@ def _flag_items(cat: Catalog) -> tuple[list[dict], list[dict]]:
     rows = run_sql(cat.con, "SELECT source, metric, severity, message, episode_index FROM flags "
                             "WHERE source IN $sources AND severity IN ('critical', 'warning')",
                    {"sources": list(FLAG_SOURCES)}).to_pylist()
-    remedies = {r["check"]: r["remediation"] for r in _csv(FINDING_REMEDIATION_CSV)}
+    remedies = finding_remedies()
     failures, warnings = [], []
     for r in rows:
         where = f" (episode {r['episode_index']})" if r["episode_index"] is not None else ""

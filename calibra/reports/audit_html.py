@@ -1,0 +1,129 @@
+"""The audit as one self-contained HTML page: the report's tables plus SVG plots — each metric's
+distribution over episodes, a per-episode strip of how far each episode stands out, and the
+action traces of the most flagged episodes. Geometry is computed here; the page is a template."""
+
+import datetime
+import math
+
+import jinja2
+import numpy as np
+
+from calibra import __version__
+from calibra.engine import catalog
+from calibra.engine.open import Catalog
+from calibra.reports.certify import finding_remedies
+from calibra.reports.profile import scalar_metrics
+from calibra.reports.query import run_sql
+
+HIST_W, HIST_H = 240, 70
+STRIP_CELL_H, STRIP_W, STRIP_MAX_COLUMNS = 9, 740, 300
+TRACE_W, TRACE_H, TRACE_POINTS, TRACE_EPISODES = 920, 120, 400, 3
+Z_FLAG = 3.5  # the outliers view's modified-z threshold
+PALETTE = ("#4263eb", "#0ca678", "#f08c00", "#e64980", "#7048e8", "#1098ad", "#74b816", "#f03e3e")
+
+_env = jinja2.Environment(loader=jinja2.PackageLoader("calibra.reports", "templates"),
+                          autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
+
+
+def _finite(values) -> np.ndarray:
+    a = np.asarray([v for v in values if v is not None], dtype=float)
+    return a[np.isfinite(a)]
+
+
+def histogram(values, mean) -> dict | None:
+    a = _finite(values)
+    if a.size < 2:
+        return None
+    lo, hi = float(a.min()), float(a.max())
+    if hi - lo < 1e-12:
+        lo, hi = lo - 0.5, hi + 0.5
+    counts, edges = np.histogram(a, bins=min(24, max(6, a.size // 3)), range=(lo, hi))
+    top = counts.max()
+    width = HIST_W / len(counts)
+    bars = [{"x": i * width, "w": max(width - 1, 1), "h": HIST_H * c / top, "y": HIST_H - HIST_H * c / top,
+             "label": f"{edges[i]:.3g} – {edges[i + 1]:.3g}: {c}"} for i, c in enumerate(counts) if c]
+    mean_x = None if mean is None or not math.isfinite(mean) else HIST_W * (mean - lo) / (hi - lo)
+    return {"bars": bars, "mean_x": mean_x, "lo": f"{lo:.3g}", "hi": f"{hi:.3g}", "w": HIST_W, "h": HIST_H}
+
+
+def _robust_z(a: np.ndarray, better: str) -> np.ndarray:
+    """Modified z (Iglewicz-Hoaglin), signed so that positive is the worse direction."""
+    finite = a[np.isfinite(a)]
+    if finite.size < 2:
+        return np.zeros_like(a)
+    median = np.median(finite)
+    mad = np.median(np.abs(finite - median))
+    z = 0.6745 * (a - median) / mad if mad > 0 else np.zeros_like(a)
+    if better == "higher":
+        z = -z
+    elif better not in ("lower",):
+        z = np.abs(z)
+    return np.nan_to_num(z, nan=0.0)
+
+
+def _colour(z: float) -> str:
+    """Grey within 1, then towards orange, red at the flag threshold and beyond."""
+    t = min(max((z - 1.0) / (Z_FLAG - 1.0), 0.0), 1.0)
+    grey, red = (241, 243, 245), (201, 42, 42)
+    return "#" + "".join(f"{round(g + (r - g) * t):02x}" for g, r in zip(grey, red, strict=True))
+
+
+def strip(cat: Catalog, metrics: list[dict]) -> dict:
+    columns = scalar_metrics(cat)
+    table = run_sql(cat.con, "SELECT * FROM episode_metrics ORDER BY episode_index")
+    episodes = table["episode_index"].to_numpy()
+    better = {m["metric"]: m["better"] for m in metrics}
+    rows = [m for m in columns if m in better and better[m] in ("lower", "higher")]
+    groups = np.array_split(np.arange(len(episodes)), min(len(episodes), STRIP_MAX_COLUMNS))
+    cell_w = STRIP_W / max(len(groups), 1)
+    cells = []
+    for r, metric in enumerate(rows):
+        values = np.array([np.nan if v is None else float(v) for v in table[metric].to_pylist()])
+        z = _robust_z(values, better[metric])
+        for c, group in enumerate(groups):
+            worst = float(z[group].max()) if len(group) else 0.0
+            first, last = int(episodes[group[0]]), int(episodes[group[-1]])
+            label = f"{metric}, episode {first}" if first == last else f"{metric}, episodes {first}–{last}"
+            cells.append({"x": c * cell_w, "y": r * STRIP_CELL_H, "w": cell_w + 0.2, "colour": _colour(worst),
+                          "label": f"{label}: modified z {worst:+.1f}"})
+    return {"cells": cells, "rows": [{"name": m, "y": i * STRIP_CELL_H} for i, m in enumerate(rows)],
+            "w": STRIP_W, "h": STRIP_CELL_H * len(rows), "n_episodes": len(episodes),
+            "grouped": len(groups) < len(episodes)}
+
+
+def traces(cat: Catalog) -> list[dict]:
+    worst = run_sql(cat.con, catalog.render("reports/worst_episodes"), {"limit": TRACE_EPISODES}).to_pylist()
+    out = []
+    for w in worst:
+        sql = catalog.render("reports/episode_actions")
+        row = run_sql(cat.con, sql, {"episode": w["episode_index"]}).to_pylist()[0]
+        actions = np.array([a if a is not None else [] for a in row["actions"] or []], dtype=float)
+        if actions.ndim != 2 or len(actions) < 2:
+            continue
+        keep = np.unique(np.linspace(0, len(actions) - 1, min(TRACE_POINTS, len(actions))).astype(int))
+        lines = []
+        for d in range(actions.shape[1]):
+            y = actions[keep, d]
+            lo, hi = np.nanmin(y), np.nanmax(y)
+            scale = (hi - lo) or 1.0
+            xs = TRACE_W * keep / (len(actions) - 1)
+            ys = TRACE_H - 4 - (TRACE_H - 8) * (np.nan_to_num(y, nan=lo) - lo) / scale
+            lines.append({"points": " ".join(f"{x:.1f},{v:.1f}" for x, v in zip(xs, ys, strict=True)),
+                          "colour": PALETTE[d % len(PALETTE)], "label": f"action[{d}]: {lo:.3g} to {hi:.3g}"})
+        out.append({"episode_index": w["episode_index"], "flags": w["metrics"], "n_frames": len(actions),
+                    "lines": lines, "w": TRACE_W, "h": TRACE_H})
+    return out
+
+
+def render_html(cat: Catalog, report: dict) -> str:
+    """The audit report (``calibra.reports.audit.audit``'s dict) as a self-contained HTML page."""
+    values = run_sql(cat.con, "SELECT * FROM episode_metrics").to_pydict()
+    distributions = []
+    for m in report["metrics"]:
+        h = histogram(values.get(m["metric"], []), m["mean"]) if m["metric"] in values else None
+        if h:
+            distributions.append({"metric": m, "plot": h})
+    return _env.get_template("audit.html.j2").render(
+        report=report, remedies=finding_remedies(), distributions=distributions,
+        strip=strip(cat, report["metrics"]), traces=traces(cat),
+        version=__version__, generated=datetime.datetime.now().strftime("%Y-%m-%d %H:%M"))
