@@ -12,6 +12,7 @@ import duckdb
 import pyarrow as pa
 
 from calibra import sqlfiles
+from calibra.confidence import CONFIDENCE
 from calibra.engine import workspace as ws
 from calibra.engine.macros import Macro
 from calibra.metrics import udfs
@@ -23,6 +24,8 @@ LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings", "dataset_con
                  "stats_check")
 # Views with one row per episode already: their macros are scalar, the pass has no GROUP BY.
 EPISODE_GRAIN_VIEWS = ("trajectories",)
+# Views over the shipped registry, the same for every dataset.
+REGISTRY_VIEWS = ("references", "claims")
 # Views over the materialised tables, created once they exist.
 METRIC_VIEWS = ("episode_metrics", "episode_features", "dataset_metrics", "near_duplicates", "episode_neighbours",
                 "timing", "dataset_level", "outliers", "flags")
@@ -44,6 +47,17 @@ def view_context(folder: Path, info: dict) -> dict:
         "action_dim": int(info.get("action_dim") or 0),
         "state_dim": int(info.get("state_dim") or 0),
         "declared_stats": (info.get("declared") or {}).get("stats") or {},
+    }
+
+
+def registry_context(folder: Path) -> dict:
+    """The reference-profile and claim files the registry views read (the user's as of now)."""
+    home = folder.parents[1]  # <home>/datasets/<name>
+    user = sorted(str(p) for p in (home / "references").glob("*.json"))
+    return {
+        "reference_files": sorted(str(p) for p in data_dir("references").glob("*.json")) + user,
+        "claim_files": sorted(str(p) for p in data_dir("claims").glob("*.json")),
+        "confidence": CONFIDENCE,
     }
 
 
@@ -91,6 +105,10 @@ def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict
     context["metrics"] = list(macros)  # views that read a metric's column only where it is loaded
     for view in METRIC_VIEWS:
         con.execute(render(view, **context))
+    registry = registry_context(folder)
+    if registry["reference_files"] and registry["claim_files"]:
+        for view in REGISTRY_VIEWS:
+            con.execute(render(view, **registry))
 
 
 def build_temporary(folder: Path) -> tuple[duckdb.DuckDBPyConnection, Path]:

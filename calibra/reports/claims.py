@@ -15,12 +15,12 @@ import operator
 import sys
 from pathlib import Path
 
+from calibra.confidence import label
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.resources import data_dir
 
 CLAIMS_DIR = "claims"
-CONFIDENCE = ((5, "STRONG"), (3, "HIGH"), (2, "MEDIUM"), (1, "LOW"), (0, "NOT VALIDATED"))
 OPERATORS = {"<=": operator.le, "<": operator.lt, ">=": operator.ge, ">": operator.gt}
 REQUIRED = ("id", "status", "assertion", "metric", "statistic", "dataset_class", "condition", "falsification",
             "interpretation", "evidence", "pending_tests")
@@ -79,8 +79,7 @@ def evidence_from(claim: dict, references: dict[str, dict]) -> list[dict]:
 
 
 def confidence(claim: dict) -> str:
-    supporting = sum(1 for e in claim["evidence"] if e["supports"])
-    return next(label for low, label in CONFIDENCE if supporting >= low)
+    return label(sum(1 for e in claim["evidence"] if e["supports"]))
 
 
 def summary(claim: dict) -> dict:

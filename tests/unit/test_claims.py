@@ -83,3 +83,15 @@ def test_the_shipped_registry_is_sound_and_documented():
     doc = registry.folder().parent / "docs" / "claims.md"
     assert doc.read_text() == registry.markdown(registry.load_all()), \
         "run: python -m calibra.reports.claims > docs/claims.md"
+
+
+def test_the_catalog_views_show_the_registry_with_the_same_confidence(make_dataset):
+    import calibra
+
+    with calibra.open(make_dataset(n_episodes=4)) as ds:
+        rows = {r["id"]: r for r in ds.sql("SELECT id, confidence, supporting FROM claims").to_dicts()}
+        names = set(ds.sql('SELECT name FROM "references"')["name"].to_list())
+        metrics = ds.sql("SELECT count(*) AS n FROM reference_metrics WHERE metric = 'jitter_cv'")["n"][0]
+    found = registry.load_all()
+    assert {c["id"]: registry.confidence(c) for c in found} == {i: r["confidence"] for i, r in rows.items()}
+    assert names == set(references.shipped()) and metrics == len(names)

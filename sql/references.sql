@@ -1,0 +1,15 @@
+-- references: the reference profiles (shipped, and the user's at $CALIBRA_HOME/references when the
+-- catalog was built), one row each; reference_metrics: their per-metric mean, interval and spread.
+CREATE OR REPLACE VIEW "references" AS
+SELECT name, description, source, format, format_version, robot, control_mode, fps, action_dim, state_dim,
+       n_episodes, n_frames, created, calibra_version, filename AS path
+FROM read_json({{ reference_files | sql_list }}, union_by_name = true, filename = true);
+
+CREATE OR REPLACE VIEW reference_metrics AS
+SELECT r.name AS reference, m.key AS metric,
+       (m.value ->> 'mean')::DOUBLE AS mean, (m.value ->> 'ci_low')::DOUBLE AS ci_low,
+       (m.value ->> 'ci_high')::DOUBLE AS ci_high, (m.value ->> 'p10')::DOUBLE AS p10,
+       (m.value ->> 'p50')::DOUBLE AS p50, (m.value ->> 'p90')::DOUBLE AS p90,
+       (m.value ->> 'n_episodes')::BIGINT AS n_episodes
+FROM read_json({{ reference_files | sql_list }}, columns = {name: 'VARCHAR', metrics: 'JSON'}) r,
+     json_each(r.metrics) m;
