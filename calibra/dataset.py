@@ -114,6 +114,18 @@ class Dataset:
         """The Markdown quality card (``markdown``) with the verdict and score it shows."""
         return card_report.card(self._cat, self._reference(reference), policy, control_mode)
 
+    def prune(self, keep: float = 0.3, strategy: str = "diversity", **options) -> dict:
+        """Choose a coreset (``calibra prune --json`` prints exactly this); see calibra.coreset.prune."""
+        from calibra.coreset.prune import prune
+
+        return prune(self._cat, keep=keep, strategy=strategy, **options)
+
+    def export(self, episodes: list[int], out, version: str | None = None) -> dict:
+        """Write ``episodes`` as a LeRobot dataset in ``out`` (re-indexed, meta/ and stats rewritten)."""
+        from calibra.coreset.export import export_lerobot
+
+        return export_lerobot(self._cat, episodes, out, version)
+
     def profile(self, name: str, control_mode: str | None = None, description: str | None = None) -> dict:
         """This dataset's reference profile (metric means, intervals, spread), as ``calibra profile`` saves it."""
         return profile_report.profile(self._cat, references.check_name(name), control_mode, description)

@@ -6,7 +6,21 @@ from typing import Annotated
 import typer
 
 from calibra import __version__
-from calibra.cli import audit, card, certify, claims, compare, corrupt, demo, land, profile, query, references, score
+from calibra.cli import (
+    audit,
+    card,
+    certify,
+    claims,
+    compare,
+    corrupt,
+    demo,
+    land,
+    profile,
+    prune,
+    query,
+    references,
+    score,
+)
 from calibra.exit_codes import ExitCode
 
 app = typer.Typer(
@@ -30,6 +44,7 @@ app.command(name="references")(references.references)
 app.command(name="claims")(claims.claims)
 app.command(name="compare")(compare.compare)
 app.command(name="card")(card.card)
+app.command(name="prune")(prune.prune)
 
 
 def _version(value: bool) -> None:

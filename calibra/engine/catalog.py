@@ -105,6 +105,8 @@ def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict
     context["metrics"] = list(macros)  # views that read a metric's column only where it is loaded
     for view in METRIC_VIEWS:
         con.execute(render(view, **context))
+    if (folder / ws.CORESET_PARQUET).exists():  # the last calibra prune's result
+        con.execute(render("coreset", folder=folder))
     registry = registry_context(folder)
     if registry["reference_files"] and registry["claim_files"]:
         for view in REGISTRY_VIEWS:

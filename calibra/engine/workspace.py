@@ -20,6 +20,7 @@ EPISODE_METRICS_PARQUET = "episode_metrics.parquet"
 DATASET_METRICS_PARQUET = "dataset_metrics.parquet"
 NEAR_DUPLICATES_PARQUET = "near_duplicates.parquet"
 EPISODE_NEIGHBOURS_PARQUET = "episode_neighbours.parquet"
+CORESET_PARQUET = "coreset.parquet"  # written by calibra prune
 CATALOG_DB = "calibra.duckdb"
 STEPS_DIR = "steps"
 DEMO_DIR = "demo"

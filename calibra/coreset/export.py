@@ -1,0 +1,261 @@
+"""Export a coreset as a LeRobot dataset: only the kept episodes, re-indexed from 0, meta/ and the
+statistics rewritten, videos hard-linked (or copied) rather than re-encoded.
+
+Codebase v2.1 (one Parquet and one video per episode) and v3.0 (chunked files; an episode's video
+is a time range of a shared file, so v3.0 keeps the source's video files and their ranges). A v3.0
+source with videos cannot become v2.1 without re-encoding video, which calibra never does.
+"""
+
+import json
+import os
+import shutil
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from calibra.adapters import lerobot_layout as layout
+from calibra.engine import workspace as ws
+from calibra.engine.open import Catalog
+from calibra.errors import BadInput
+from calibra.reports.query import run_sql
+
+VERSIONS = ("v2.1", "v3.0")
+CHUNKS_SIZE = 1000
+V21_VIDEO = "videos/chunk-{chunk:03d}/{key}/episode_{episode:06d}.mp4"
+V30_DATA = "data/chunk-{chunk:03d}/file-{file:03d}.parquet"
+V30_VIDEO = "videos/{key}/chunk-{chunk:03d}/file-{file:03d}.mp4"
+V30_EPISODES = "meta/episodes/chunk-000/file-000.parquet"
+
+
+def _link(src: Path, dst: Path) -> None:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.link(src, dst)
+    except OSError:  # another file system, or links not allowed
+        shutil.copy2(src, dst)
+
+
+def _numeric_features(info: dict, table: pa.Table) -> list[str]:
+    out = []
+    for name, spec in (info.get("features") or {}).items():
+        dtype = spec.get("dtype")
+        if name in table.column_names and dtype not in layout.IMAGE_DTYPES and dtype != "string":
+            t = table.schema.field(name).type
+            base = t.value_type if pa.types.is_list(t) or pa.types.is_fixed_size_list(t) else t
+            if pa.types.is_integer(base) or pa.types.is_floating(base) or pa.types.is_boolean(base):
+                out.append(name)
+    return out
+
+
+def _values(column: pa.ChunkedArray) -> np.ndarray:
+    """A numeric column as (frames, width) float64."""
+    a = column.combine_chunks()
+    if pa.types.is_list(a.type) or pa.types.is_fixed_size_list(a.type) or pa.types.is_large_list(a.type):
+        flat = a.flatten().to_numpy(zero_copy_only=False).astype(np.float64)
+        return flat.reshape(len(a), -1) if len(a) else flat.reshape(0, 1)
+    return a.to_numpy(zero_copy_only=False).astype(np.float64).reshape(-1, 1)
+
+
+def _stats(values: np.ndarray) -> dict:
+    return {"min": values.min(axis=0).tolist(), "max": values.max(axis=0).tolist(),
+            "mean": values.mean(axis=0).tolist(), "std": values.std(axis=0).tolist(), "count": [int(len(values))]}
+
+
+def _merge(per_episode: list[dict]) -> dict:
+    """Dataset statistics from per-episode ones (pooled mean and variance)."""
+    counts = np.array([s["count"][0] for s in per_episode], dtype=np.float64)
+    means = np.array([s["mean"] for s in per_episode])
+    stds = np.array([s["std"] for s in per_episode])
+    total = counts.sum()
+    mean = (counts[:, None] * means).sum(axis=0) / total
+    var = (counts[:, None] * (stds ** 2 + (means - mean) ** 2)).sum(axis=0) / total
+    return {"min": np.min([s["min"] for s in per_episode], axis=0).tolist(),
+            "max": np.max([s["max"] for s in per_episode], axis=0).tolist(),
+            "mean": mean.tolist(), "std": np.sqrt(var).tolist(), "count": [int(total)]}
+
+
+def _source_frames(root: Path, info_rows: list[dict], kept: list[int]):
+    """(old episode index, its frames) for each kept episode, reading each source file once."""
+    by_file: dict[str, list[int]] = defaultdict(list)
+    for row in info_rows:
+        if row["episode_index"] in kept:
+            for f in (row["source_file"] or "").split(";"):
+                by_file[f].append(row["episode_index"])
+    frames: dict[int, list[pa.Table]] = defaultdict(list)
+    for rel, episodes in sorted(by_file.items()):
+        t = pq.read_table(root / rel)
+        for ep in episodes:
+            frames[ep].append(t.filter(pc.equal(t["episode_index"], ep)))
+    for ep in kept:
+        table = pa.concat_tables(frames[ep], promote_options="default")
+        if "frame_index" in table.column_names:
+            table = table.sort_by("frame_index")
+        yield ep, table
+
+
+def _reindex(table: pa.Table, new: int, start: int) -> pa.Table:
+    n = table.num_rows
+    for name, values in (("episode_index", np.full(n, new, dtype=np.int64)),
+                         ("index", np.arange(start, start + n, dtype=np.int64))):
+        if name in table.column_names:
+            i = table.column_names.index(name)
+            table = table.set_column(i, name, pa.array(values, table.schema.field(name).type))
+    return table
+
+
+def _tasks(root: Path, version: str) -> list[tuple[int, str]]:
+    if version == "v3.0" and (root / layout.TASKS_PARQUET).exists():
+        t = pq.read_table(root / layout.TASKS_PARQUET)
+        text = "task" if "task" in t.column_names else next(c for c in t.column_names if c != "task_index")
+        return sorted(zip(t["task_index"].to_pylist(), t[text].to_pylist(), strict=True))
+    out = []
+    if (root / layout.TASKS_JSONL).exists():
+        for line in (root / layout.TASKS_JSONL).read_text().splitlines():
+            if line.strip():
+                row = json.loads(line)
+                out.append((int(row["task_index"]), str(row["task"])))
+    return sorted(out)
+
+
+def _v30_video_ranges(root: Path) -> dict[int, dict]:
+    """episode_index -> its videos/<key>/... columns in the source's meta/episodes (v3.0)."""
+    out = {}
+    for p in sorted((root / layout.EPISODES_DIR).rglob("*.parquet")):
+        t = pq.read_table(p)
+        cols = [c for c in t.column_names if c.startswith("videos/")]
+        for row in t.select(["episode_index", *cols]).to_pylist():
+            out[int(row.pop("episode_index"))] = row
+    return out
+
+
+def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None = None) -> dict:
+    """Write ``episodes`` of a LeRobot dataset as a new LeRobot dataset in ``out``; return a summary."""
+    info_json = cat.info
+    if info_json["format"] != "lerobot":
+        raise BadInput(info_json["source"], f"--export writes LeRobot datasets from LeRobot sources; this one is "
+                                            f"{info_json['format']}")
+    root = Path(info_json["root"])
+    source_info = json.loads((root / layout.INFO_PATH).read_text())
+    source_version = "v3.0" if info_json["format_version"] == "v3.0" else "v2.1"
+    version = version or source_version
+    if version not in VERSIONS:
+        raise BadInput(version, f"is not an export version ({', '.join(VERSIONS)})")
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        raise BadInput(out, "exists and is not empty: choose another --export folder")
+    video_keys = [k for k, f in (source_info.get("features") or {}).items() if f.get("dtype") == "video"]
+    ranges = _v30_video_ranges(root) if source_version == "v3.0" else {}
+    has_videos = bool(video_keys) and any((root / "videos").rglob("*.mp4")) if (root / "videos").exists() else False
+    if source_version == "v3.0" and version == "v2.1" and has_videos:
+        raise BadInput(root, "holds v3.0 videos (shared files, episodes as time ranges): a v2.1 export would "
+                             "need them re-encoded; export as v3.0")
+    kept = sorted(int(e) for e in episodes)
+    rows = run_sql(cat.con, "SELECT episode_index, task, source_file FROM episodes").to_pylist()
+    task_of = {r["episode_index"]: r["task"] for r in rows}
+    tmp = ws.temp_path_beside(out)
+    tmp.mkdir(parents=True)
+    try:
+        summary = _write(root, tmp, source_info, version, source_version, kept, rows, task_of, video_keys, ranges)
+        if out.exists():
+            out.rmdir()
+        os.replace(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return {**summary, "path": str(out)}
+
+
+def _write(root, tmp, source_info, version, source_version, kept, rows, task_of, video_keys, ranges) -> dict:
+    (tmp / "meta").mkdir(parents=True)
+    chunks = source_info.get("chunks_size") or CHUNKS_SIZE
+    episode_rows, stats, all_tables, videos_linked, start = [], [], [], 0, 0
+    numeric = None
+    for new, (old, table) in enumerate(_source_frames(root, rows, kept)):
+        table = _reindex(table, new, start)
+        numeric = numeric or _numeric_features(source_info, table)
+        ep_stats = {name: _stats(_values(table[name])) for name in numeric}
+        stats.append(ep_stats)
+        length = table.num_rows
+        row = {"episode_index": new, "tasks": [task_of.get(old)] if task_of.get(old) else [], "length": length,
+               "source_episode_index": old}
+        if version == "v2.1":
+            path = tmp / layout.V21_DATA_PATH.format(episode_chunk=new // chunks, episode_index=new)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            pq.write_table(table, path)
+            for key in video_keys:
+                src = root / V21_VIDEO.format(chunk=old // chunks, key=key, episode=old)
+                if src.exists():
+                    _link(src, tmp / V21_VIDEO.format(chunk=new // chunks, key=key, episode=new))
+                    videos_linked += 1
+        else:
+            all_tables.append(table)
+            row.update({"data/chunk_index": 0, "data/file_index": 0, "dataset_from_index": start,
+                        "dataset_to_index": start + length})
+            for key in video_keys:
+                src_range = ranges.get(old)
+                if source_version == "v3.0" and src_range:
+                    for part in ("chunk_index", "file_index", "from_timestamp", "to_timestamp"):
+                        row[f"videos/{key}/{part}"] = src_range.get(f"videos/{key}/{part}")
+                    c, f = src_range.get(f"videos/{key}/chunk_index"), src_range.get(f"videos/{key}/file_index")
+                    src = root / V30_VIDEO.format(key=key, chunk=c or 0, file=f or 0)
+                    dst = tmp / V30_VIDEO.format(key=key, chunk=c or 0, file=f or 0)
+                else:  # a v2.1 episode's own video becomes a v3.0 file holding just it
+                    src = root / V21_VIDEO.format(chunk=old // chunks, key=key, episode=old)
+                    dst = tmp / V30_VIDEO.format(key=key, chunk=new // chunks, file=new % chunks)
+                    row.update({f"videos/{key}/chunk_index": new // chunks, f"videos/{key}/file_index": new % chunks,
+                                f"videos/{key}/from_timestamp": 0.0,
+                                f"videos/{key}/to_timestamp": length / float(source_info["fps"])})
+                if src.exists() and not dst.exists():
+                    _link(src, dst)
+                    videos_linked += 1
+            for name, s in ep_stats.items():
+                for stat, value in s.items():
+                    row[f"stats/{name}/{stat}"] = value
+        episode_rows.append(row)
+        start += length
+    if not episode_rows:
+        raise BadInput(str(root), "no episode to export: the coreset is empty")
+    tasks = _tasks(root, source_version) or sorted({(0, t) for t in task_of.values() if t})
+    info = dict(source_info)
+    info.update({"codebase_version": version, "total_episodes": len(episode_rows), "total_frames": start,
+                 "total_tasks": len(tasks), "chunks_size": chunks, "splits": {"train": f"0:{len(episode_rows)}"}})
+    if version == "v2.1":
+        info.update({"data_path": layout.V21_DATA_PATH, "total_chunks": (len(episode_rows) - 1) // chunks + 1,
+                     "total_videos": videos_linked})
+        if video_keys:
+            info["video_path"] = layout.V21_VIDEO_PATH
+        _jsonl(tmp / layout.EPISODES_JSONL, [{k: r[k] for k in ("episode_index", "tasks", "length")}
+                                             for r in episode_rows])
+        _jsonl(tmp / layout.TASKS_JSONL, [{"task_index": i, "task": t} for i, t in tasks])
+        _jsonl(tmp / layout.EPISODES_STATS_JSONL, [{"episode_index": r["episode_index"], "stats": s}
+                                                   for r, s in zip(episode_rows, stats, strict=True)])
+        for key in ("files_size_in_mb", "data_files_size_in_mb", "video_files_size_in_mb"):
+            info.pop(key, None)
+    else:
+        path = tmp / V30_DATA.format(chunk=0, file=0)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        pq.write_table(pa.concat_tables(all_tables, promote_options="default"), path)
+        info.update({"data_path": "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"})
+        if video_keys:
+            info["video_path"] = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"
+        info.pop("total_chunks", None)
+        info.pop("total_videos", None)
+        meta = tmp / V30_EPISODES
+        meta.parent.mkdir(parents=True, exist_ok=True)
+        pq.write_table(pa.Table.from_pylist([{k: v for k, v in r.items() if k != "source_episode_index"}
+                                             for r in episode_rows]), meta)
+        pq.write_table(pa.table({"task_index": pa.array([i for i, _ in tasks], pa.int64()),
+                                 "task": pa.array([t for _, t in tasks], pa.string())}), tmp / layout.TASKS_PARQUET)
+    merged = {name: _merge([s[name] for s in stats]) for name in stats[0]}
+    (tmp / layout.STATS_JSON).write_text(json.dumps(merged, indent=2))
+    (tmp / layout.INFO_PATH).write_text(json.dumps(info, indent=4))
+    return {"codebase_version": version, "n_episodes": len(episode_rows), "n_frames": start,
+            "videos_linked": videos_linked,
+            "episode_map": {r["source_episode_index"]: r["episode_index"] for r in episode_rows}}
+
+
+def _jsonl(path: Path, rows: list[dict]) -> None:
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))

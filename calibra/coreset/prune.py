@@ -1,0 +1,183 @@
+"""calibra prune as plain data: Stage 1 (quality filter, when the regime calls for it or the user
+asks), Stage 2 (a selection strategy on the features), the result as coreset.json and as the
+``coreset`` table of the workspace."""
+
+import numpy as np
+import pyarrow as pa
+
+from calibra import __version__
+from calibra.coreset import features, strategies, world_model
+from calibra.coreset.quality import Thresholds, diagnose_regime, episode_failures, episode_quality
+from calibra.engine import workspace as ws
+from calibra.engine.open import Catalog
+from calibra.errors import BadInput
+from calibra.reports.query import run_sql
+
+STRATEGIES = ("diversity", "kcenter", "facility-location", "herding", "random", "influence", "world-model")
+DEFAULT_ENTROPY_WEIGHT = 0.4
+
+
+def _zscore(values: np.ndarray) -> np.ndarray:
+    finite = np.isfinite(values)
+    if finite.sum() < 2:
+        return np.zeros_like(values)
+    v = np.where(finite, values, np.nanmedian(values))
+    std = v.std()
+    return (v - v.mean()) / std if std > 0 else np.zeros_like(v)
+
+
+def _by_episode(cat: Catalog, sql: str, name: str) -> dict:
+    return {r["episode_index"]: r[name] for r in run_sql(cat.con, sql).to_pylist()}
+
+
+def _column(cat: Catalog, sql: str, ids: np.ndarray, name: str) -> np.ndarray:
+    rows = _by_episode(cat, sql, name)
+    return np.array([np.nan if rows.get(int(e)) is None else float(rows[int(e)]) for e in ids])
+
+
+def _select(strategy: str, X: np.ndarray, k: int, rng, weights, cat: Catalog, pool_ids: np.ndarray) -> dict:
+    """Run one strategy on the pool's features: the chosen rows and what the strategy reports."""
+    info: dict = {}
+    if strategy == "diversity":
+        start = int(np.argmin(((X - X.mean(axis=0)) ** 2).sum(axis=1)))  # the most typical episode first
+        order = strategies.farthest_point(X, k, start, weights)
+    elif strategy == "kcenter":
+        order, info["covering_radius"] = strategies.kcenter(X, k, rng)
+    elif strategy == "facility-location":
+        order, info["objective"] = strategies.facility_location(X, k)
+    elif strategy == "herding":
+        order = strategies.herding(X, k)
+    elif strategy == "random":
+        order = [int(i) for i in rng.permutation(X.shape[0])[:k]]
+    elif strategy == "influence":
+        novelty = _column(cat, "SELECT episode_index, nearest_distance FROM episode_neighbours", pool_ids,
+                          "nearest_distance")
+        contact = _column(cat, "SELECT episode_index, contact_density FROM episode_metrics", pool_ids,
+                          "contact_density")
+        entropy = _column(cat, "SELECT episode_index, action_entropy_bits_per_dim FROM episode_metrics", pool_ids,
+                          "action_entropy_bits_per_dim")
+        score = _zscore(novelty) + _zscore(contact) + _zscore(entropy)
+        order = [int(i) for i in np.argsort(-score, kind="stable")[:k]]
+        info["influence"] = {int(pool_ids[i]): float(score[i]) for i in order}
+    elif strategy == "world-model":
+        errors = world_model.prediction_errors(cat, [int(e) for e in pool_ids])
+        error = np.array([errors.get(int(e), {}).get("error", -np.inf) for e in pool_ids])
+        order = [int(i) for i in np.argsort(-error, kind="stable")[:k]]
+        info["reasons"] = world_model.reasons(errors, [int(pool_ids[i]) for i in order[:10]])
+    else:
+        raise BadInput(strategy, f"is not a strategy ({', '.join(STRATEGIES)})")
+    return {"order": order, **info}
+
+
+def prune(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresholds: Thresholds | None = None,
+          quality_filter: bool | None = None, quality_only: bool = False, policy: str | None = None,
+          entropy_weight: float = DEFAULT_ENTROPY_WEIGHT, seed: int = 0) -> dict:
+    """Choose a coreset of ``keep`` of the episodes; write it to the workspace and return it.
+
+    Args:
+        keep: the fraction of the dataset's episodes to keep (0 < keep <= 1).
+        strategy: one of STRATEGIES.
+        thresholds: Stage-1 limits (Thresholds() defaults).
+        quality_filter: force Stage 1 on or off; None lets diagnose_regime decide.
+        quality_only: keep the best-quality passing episodes, no diversity selection.
+        policy: a policy family: weight the diversity strategy by action entropy (entropy_weight).
+        seed: for the random start of kcenter and for random.
+    """
+    if not 0 < keep <= 1:
+        raise BadInput(str(keep), "--keep must be a fraction in (0, 1]")
+    if strategy not in STRATEGIES:
+        raise BadInput(strategy, f"is not a strategy ({', '.join(STRATEGIES)})")
+    thresholds = thresholds or Thresholds()
+    regime = diagnose_regime(cat, thresholds)
+    params = regime["recommended"]["thresholds"]
+    if quality_only:
+        applied, why = True, "--quality-only: the filter and the quality ranking are the whole selection"
+    elif quality_filter is not None:
+        applied, why = quality_filter, "asked for" if quality_filter else "turned off"
+    else:
+        applied = regime["recommended"]["quality_filter"]
+        why = (f"corruption or {regime['regime']} noise detected ({regime['explanation']})" if applied else
+               f"no corruption detected and {regime['regime']} noise: diversity only ({regime['explanation']})")
+    ids, X = features.load(cat)
+    failures = {r["episode_index"]: r["failed"] for r in episode_failures(cat, params)}
+    fail_ids = sorted(e for e in ids.tolist() if applied and failures.get(e))
+    pool_mask = ~np.isin(ids, fail_ids)
+    pool_ids = ids[pool_mask]
+    k = min(int(round(keep * len(ids))), len(pool_ids))
+    quality = episode_quality(cat)
+    rng = np.random.default_rng(seed)
+    info: dict = {}
+    if quality_only:
+        order = sorted(range(len(pool_ids)), key=lambda i: (-quality.get(int(pool_ids[i]), 0.0), int(pool_ids[i])))
+        order = order[:k]
+        method = "quality ranking"
+    else:
+        weights = None
+        if strategy == "diversity":
+            q = np.array([quality.get(int(e), 0.5) for e in pool_ids])
+            weights = 0.5 + 0.5 * q  # between two equally novel episodes, the better one
+            if policy:
+                ent = _column(cat, "SELECT episode_index, action_entropy_bits_per_dim FROM episode_metrics",
+                              pool_ids, "action_entropy_bits_per_dim")
+                span = np.nanmax(ent) - np.nanmin(ent) if np.isfinite(ent).any() else 0.0
+                ent = np.nan_to_num((ent - np.nanmin(ent)) / span if span > 0 else np.full_like(ent, 0.5), nan=0.5)
+                weights = weights * ((1 - entropy_weight) + entropy_weight * ent)
+        info = _select(strategy, X[pool_mask], k, rng, weights, cat, pool_ids)
+        order = info.pop("order")
+        method = strategy + (f" (entropy-weighted for {policy}, weight {entropy_weight:g})" if policy and
+                             strategy == "diversity" else "")
+    kept = [int(pool_ids[i]) for i in order]
+    kept_set = set(kept)
+    pruned = sorted(int(e) for e in pool_ids if int(e) not in kept_set)
+    novelty = _by_episode(cat, "SELECT episode_index, nearest_distance FROM episode_neighbours", "nearest_distance")
+    rank = {e: i for i, e in enumerate(kept)}
+    episodes = [{"episode_index": int(e),
+                 "decision": "keep" if e in kept_set else "quality_fail" if e in fail_ids else "diversity_pruned",
+                 "rank": rank.get(int(e)), "quality": quality.get(int(e)), "diversity": novelty.get(int(e)),
+                 "failed": failures.get(int(e)) or []} for e in ids.tolist()]
+    result = {
+        "dataset": cat.folder.name,
+        "source": cat.info["source"],
+        "fingerprint": cat.info.get("fingerprint"),
+        "calibra_version": __version__,
+        "strategy": "quality-only" if quality_only else strategy,
+        "method": method,
+        "parameters": {"keep": keep, "seed": seed, "policy": policy, "entropy_weight": entropy_weight,
+                       "thresholds": params, "feature": f"{features.FEATURE}, standardised, "
+                                                        f"{features.COMPONENTS} principal components"},
+        "quality_filter": {"applied": applied, "why": why},
+        "regime": regime,
+        "keep_episode_ids": sorted(kept),
+        "selection_order": kept,
+        "quality_fail_ids": fail_ids,
+        "diversity_pruned_ids": pruned,
+        "summary": {"original": int(len(ids)), "quality_failures": len(fail_ids), "diversity_pruned": len(pruned),
+                    "coreset": len(kept), "method": method},
+        "episodes": episodes,
+        **info,
+    }
+    if k < int(round(keep * len(ids))):
+        result["note"] = (f"only {len(pool_ids)} episodes pass the quality filter: the coreset holds all of them, "
+                          f"fewer than the {int(round(keep * len(ids)))} asked for")
+    write_table(cat, result)
+    return result
+
+
+def write_table(cat: Catalog, result: dict) -> None:
+    """coreset.parquet in the workspace; the catalog's ``coreset`` view appears at its next build."""
+    rows = result["episodes"]
+    table = pa.table({
+        "episode_index": pa.array([r["episode_index"] for r in rows], pa.int64()),
+        "decision": pa.array([r["decision"] for r in rows], pa.string()),
+        "rank": pa.array([r["rank"] for r in rows], pa.int64()),
+        "quality": pa.array([r["quality"] for r in rows], pa.float64()),
+        "diversity": pa.array([r["diversity"] for r in rows], pa.float64()),
+        "failed": pa.array([r["failed"] for r in rows], pa.list_(pa.string())),
+        "strategy": pa.array([result["strategy"]] * len(rows), pa.string()),
+    })
+    ws.write_parquet(cat.folder / ws.CORESET_PARQUET, table, metadata={"parameters": result["parameters"]})
+    # The catalog is rebuilt (views only; metrics are reused) at the next open, with the coreset view.
+    info_path = cat.folder / ws.DATASET_JSON
+    info = dict(cat.info)
+    info.pop("catalog_signature", None)
+    ws.write_json(info_path, info)
