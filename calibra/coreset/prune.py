@@ -69,19 +69,28 @@ def _select(strategy: str, X: np.ndarray, k: int, rng, weights, cat: Catalog, po
     return {"order": order, **info}
 
 
-def prune(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresholds: Thresholds | None = None,
-          quality_filter: bool | None = None, quality_only: bool = False, policy: str | None = None,
-          entropy_weight: float = DEFAULT_ENTROPY_WEIGHT, seed: int = 0) -> dict:
-    """Choose a coreset of ``keep`` of the episodes; write it to the workspace and return it.
+def prune(cat: Catalog, **options) -> dict:
+    """Choose a coreset (see :func:`choose`), write it to the workspace as the coreset table, return it."""
+    result = choose(cat, **options)
+    write_table(cat, result)
+    return result
+
+
+def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresholds: Thresholds | None = None,
+           quality_filter: bool | None = None, quality_only: bool = False, policy: str | None = None,
+           entropy_weight: float = DEFAULT_ENTROPY_WEIGHT, seed: int = 0, candidates: list[int] | None = None) -> dict:
+    """Choose a coreset of ``keep`` of the episodes and return it (nothing is written).
 
     Args:
-        keep: the fraction of the dataset's episodes to keep (0 < keep <= 1).
+        keep: the fraction of the candidate episodes to keep (0 < keep <= 1).
         strategy: one of STRATEGIES.
         thresholds: Stage-1 limits (Thresholds() defaults).
         quality_filter: force Stage 1 on or off; None lets diagnose_regime decide.
         quality_only: keep the best-quality passing episodes, no diversity selection.
         policy: a policy family: weight the diversity strategy by action entropy (entropy_weight).
         seed: for the random start of kcenter and for random.
+        candidates: choose among these episodes only (default: every episode); a held-out split
+            for an experiment, say.
     """
     if not 0 < keep <= 1:
         raise BadInput(str(keep), "--keep must be a fraction in (0, 1]")
@@ -99,6 +108,9 @@ def prune(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", threshol
         why = (f"corruption or {regime['regime']} noise detected ({regime['explanation']})" if applied else
                f"no corruption detected and {regime['regime']} noise: diversity only ({regime['explanation']})")
     ids, X = features.load(cat)
+    if candidates is not None:
+        mask = np.isin(ids, np.asarray(candidates, dtype=np.int64))
+        ids, X = ids[mask], X[mask]
     failures = {r["episode_index"]: r["failed"] for r in episode_failures(cat, params)}
     fail_ids = sorted(e for e in ids.tolist() if applied and failures.get(e))
     pool_mask = ~np.isin(ids, fail_ids)
@@ -159,7 +171,6 @@ def prune(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", threshol
     if k < int(round(keep * len(ids))):
         result["note"] = (f"only {len(pool_ids)} episodes pass the quality filter: the coreset holds all of them, "
                           f"fewer than the {int(round(keep * len(ids)))} asked for")
-    write_table(cat, result)
     return result
 
 
