@@ -143,3 +143,34 @@ def test_lerobot_doctor_finds_the_export_compliant(make_dataset, tmp_path):
                                            timeout=600).stdout)
         fails = [m["message"] for c in report["checks"] for m in c["messages"] if m["severity"] == "FAIL"]
         assert fails == [], (version, fails)
+
+
+@pytest.mark.parametrize("version", ["v2.1", "v3.0"])
+def test_export_links_each_kept_episodes_video(make_dataset, tmp_path, version):
+    import pyarrow.parquet as pq
+
+    root = make_dataset(n_episodes=8, seed=21)
+    info_path = root / "meta" / "info.json"
+    info = json.loads(info_path.read_text())
+    key = "observation.images.top"
+    info["features"][key] = {"dtype": "video", "shape": [8, 8, 3], "names": ["height", "width", "channels"]}
+    info["video_path"] = "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"
+    info_path.write_text(json.dumps(info))
+    for ep in range(8):
+        video = root / "videos" / "chunk-000" / key / f"episode_{ep:06d}.mp4"
+        video.parent.mkdir(parents=True, exist_ok=True)
+        video.write_bytes(f"video of episode {ep}".encode())
+    out = tmp_path / "export"
+    data = _prune([str(root), "--keep", "0.5", "--export", str(out), "--export-version", version])
+    kept = data["keep_episode_ids"]
+    assert data["export"]["videos_linked"] == len(kept)
+    for new, old in enumerate(kept):
+        if version == "v2.1":
+            video = out / "videos" / "chunk-000" / key / f"episode_{new:06d}.mp4"
+        else:
+            video = out / "videos" / key / "chunk-000" / f"file-{new:03d}.mp4"
+        assert video.read_bytes() == f"video of episode {old}".encode()
+    if version == "v3.0":
+        meta = pq.read_table(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet").to_pylist()
+        assert [m[f"videos/{key}/file_index"] for m in meta] == list(range(len(kept)))
+        assert all(m[f"videos/{key}/from_timestamp"] == 0.0 for m in meta)
