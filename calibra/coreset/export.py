@@ -1,5 +1,6 @@
 """Export a coreset as a LeRobot dataset: only the kept episodes, re-indexed from 0, meta/ and the
-statistics rewritten, videos hard-linked (or copied) rather than re-encoded.
+statistics rewritten, videos hard-linked (or copied) rather than re-encoded. A source of another
+format (HDF5, RLDS, MCAP) is written from the steps view as LeRobot v3.0 (action, state, clock).
 
 Codebase v2.1 (one Parquet and one video per episode) and v3.0 (chunked files; an episode's video
 is a time range of a shared file, so v3.0 keeps the source's video files and their ranges). A v3.0
@@ -97,6 +98,43 @@ def _source_frames(root: Path, info_rows: list[dict], kept: list[int]):
         yield ep, table
 
 
+def _steps_frames(cat: Catalog, kept: list[int], tasks: dict[str, int]):
+    """(episode index, its frames as LeRobot columns) for a source that is not LeRobot, from steps."""
+    task_of = {r["episode_index"]: r["task"] for r in run_sql(cat.con, "SELECT episode_index, task FROM episodes")
+               .to_pylist()}
+    for ep in kept:
+        t = run_sql(cat.con, "SELECT frame_index, timestamp, action, state FROM steps WHERE episode_index = $e "
+                             "ORDER BY frame_index", {"e": ep})
+        n = t.num_rows
+        columns = {}
+        for src, dst in (("action", "action"), ("state", "observation.state")):
+            if t[src].null_count < n:
+                values = _values(t[src]).astype(np.float32)
+                columns[dst] = pa.FixedSizeListArray.from_arrays(pa.array(values.ravel()), values.shape[1])
+        columns.update({
+            "timestamp": pa.array(t["timestamp"].to_numpy().astype(np.float32)),
+            "frame_index": pa.array(t["frame_index"].to_numpy(), pa.int64()),
+            "episode_index": pa.array(np.full(n, ep, dtype=np.int64)),
+            "index": pa.array(np.zeros(n, dtype=np.int64)),
+            "task_index": pa.array(np.full(n, tasks.get(task_of.get(ep) or "", 0), dtype=np.int64)),
+        })
+        yield ep, pa.table(columns)
+
+
+def _steps_info(cat: Catalog, tasks: dict[str, int]) -> dict:
+    """meta/info.json for a dataset made from the steps view."""
+    info = cat.info
+    features = {"action": {"dtype": "float32", "shape": [info["action_dim"]], "names": None}}
+    if info.get("state_dim"):
+        features["observation.state"] = {"dtype": "float32", "shape": [info["state_dim"]], "names": None}
+    for name, dtype in (("timestamp", "float32"), ("frame_index", "int64"), ("episode_index", "int64"),
+                        ("index", "int64"), ("task_index", "int64")):
+        features[name] = {"dtype": dtype, "shape": [1], "names": None}
+    return {"codebase_version": "v3.0", "robot_type": info.get("robot"), "fps": info["fps"],
+            "chunks_size": CHUNKS_SIZE, "features": features,
+            "calibra_source": {"source": info["source"], "format": info["format"]}}
+
+
 def _reindex(table: pa.Table, new: int, start: int) -> pa.Table:
     n = table.num_rows
     for name, values in (("episode_index", np.full(n, new, dtype=np.int64)),
@@ -135,12 +173,14 @@ def _v30_video_ranges(root: Path) -> dict[int, dict]:
 def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None = None) -> dict:
     """Write ``episodes`` of a LeRobot dataset as a new LeRobot dataset in ``out``; return a summary."""
     info_json = cat.info
-    if info_json["format"] != "lerobot":
-        raise BadInput(info_json["source"], f"--export writes LeRobot datasets from LeRobot sources; this one is "
-                                            f"{info_json['format']}")
     root = Path(info_json["root"])
-    source_info = json.loads((root / layout.INFO_PATH).read_text())
-    source_version = "v3.0" if info_json["format_version"] == "v3.0" else "v2.1"
+    lerobot = info_json["format"] == "lerobot"
+    task_names = sorted({r["task"] for r in run_sql(cat.con, "SELECT DISTINCT task FROM episodes").to_pylist()
+                         if r["task"]})
+    step_tasks = {t: i for i, t in enumerate(task_names)}
+    # Another format is written from the steps view: action, state, timestamps, task.
+    source_info = json.loads((root / layout.INFO_PATH).read_text()) if lerobot else _steps_info(cat, step_tasks)
+    source_version = ("v3.0" if info_json["format_version"] == "v3.0" else "v2.1") if lerobot else "v3.0"
     version = version or source_version
     if version not in VERSIONS:
         raise BadInput(version, f"is not an export version ({', '.join(VERSIONS)})")
@@ -148,8 +188,8 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
     if out.exists() and any(out.iterdir()):
         raise BadInput(out, "exists and is not empty: choose another --export folder")
     video_keys = [k for k, f in (source_info.get("features") or {}).items() if f.get("dtype") == "video"]
-    ranges = _v30_video_ranges(root) if source_version == "v3.0" else {}
-    has_videos = bool(video_keys) and any((root / "videos").rglob("*.mp4")) if (root / "videos").exists() else False
+    ranges = _v30_video_ranges(root) if lerobot and source_version == "v3.0" else {}
+    has_videos = bool(video_keys) and (root / "videos").is_dir() and any((root / "videos").rglob("*.mp4"))
     if source_version == "v3.0" and version == "v2.1" and has_videos:
         raise BadInput(root, "holds v3.0 videos (shared files, episodes as time ranges): a v2.1 export would "
                              "need them re-encoded; export as v3.0")
@@ -158,8 +198,10 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
     task_of = {r["episode_index"]: r["task"] for r in rows}
     tmp = ws.temp_path_beside(out)
     tmp.mkdir(parents=True)
+    frames = _source_frames(root, rows, kept) if lerobot else _steps_frames(cat, kept, step_tasks)
+    tasks = _tasks(root, source_version) if lerobot else [(i, t) for t, i in step_tasks.items()]
     try:
-        summary = _write(root, tmp, source_info, version, source_version, kept, rows, task_of, video_keys, ranges)
+        summary = _write(root, tmp, source_info, version, source_version, frames, task_of, video_keys, ranges, tasks)
         if out.exists():
             out.rmdir()
         os.replace(tmp, out)
@@ -168,12 +210,12 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
     return {**summary, "path": str(out)}
 
 
-def _write(root, tmp, source_info, version, source_version, kept, rows, task_of, video_keys, ranges) -> dict:
+def _write(root, tmp, source_info, version, source_version, frames, task_of, video_keys, ranges, tasks) -> dict:
     (tmp / "meta").mkdir(parents=True)
     chunks = source_info.get("chunks_size") or CHUNKS_SIZE
     episode_rows, stats, all_tables, videos_linked, start = [], [], [], 0, 0
     numeric = None
-    for new, (old, table) in enumerate(_source_frames(root, rows, kept)):
+    for new, (old, table) in enumerate(frames):
         table = _reindex(table, new, start)
         numeric = numeric or _numeric_features(source_info, table)
         ep_stats = {name: _stats(_values(table[name])) for name in numeric}
@@ -218,7 +260,7 @@ def _write(root, tmp, source_info, version, source_version, kept, rows, task_of,
         start += length
     if not episode_rows:
         raise BadInput(str(root), "no episode to export: the coreset is empty")
-    tasks = _tasks(root, source_version) or sorted({(0, t) for t in task_of.values() if t})
+    tasks = tasks or [(0, t) for t in sorted({t for t in task_of.values() if t})[:1]]
     info = dict(source_info)
     info.update({"codebase_version": version, "total_episodes": len(episode_rows), "total_frames": start,
                  "total_tasks": len(tasks), "chunks_size": chunks, "splits": {"train": f"0:{len(episode_rows)}"}})

@@ -174,3 +174,22 @@ def test_export_links_each_kept_episodes_video(make_dataset, tmp_path, version):
         meta = pq.read_table(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet").to_pylist()
         assert [m[f"videos/{key}/file_index"] for m in meta] == list(range(len(kept)))
         assert all(m[f"videos/{key}/from_timestamp"] == 0.0 for m in meta)
+
+
+def test_a_coreset_of_another_format_exports_as_lerobot_v30(tmp_path):
+    import numpy as np
+
+    pytest.importorskip("h5py", reason="the hdf5 extra is not installed")
+    from calibra.synth import hdf5_writer, simulate_dataset
+
+    episodes = simulate_dataset(10, 60, 5, 50.0, seed=22, defects={})
+    source = hdf5_writer.write_robomimic(episodes, tmp_path / "demos.hdf5", fps=50.0)
+    out = tmp_path / "as_lerobot"
+    data = _prune([str(source), "--keep", "0.5", "--export", str(out)])
+    assert data["export"]["codebase_version"] == "v3.0"
+    with calibra.open(out) as ds:
+        assert ds.info["format"] == "lerobot" and ds.info["fps"] == 50.0
+        actions = ds.sql("SELECT episode_index, list(action ORDER BY frame_index) AS a FROM steps "
+                         "GROUP BY episode_index ORDER BY episode_index")["a"].to_list()
+    for new, old in enumerate(data["keep_episode_ids"]):
+        np.testing.assert_array_equal(np.array(actions[new], np.float32), episodes[old].action)
