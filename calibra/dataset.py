@@ -120,6 +120,12 @@ class Dataset:
 
         return prune(self._cat, keep=keep, strategy=strategy, **options)
 
+    def diagnose_regime(self) -> dict:
+        """LOW / MODERATE / HIGH noise (contact or not), why, and the prune configuration to use."""
+        from calibra.coreset.quality import diagnose_regime
+
+        return diagnose_regime(self._cat)
+
     def export(self, episodes: list[int], out, version: str | None = None) -> dict:
         """Write ``episodes`` as a LeRobot dataset in ``out`` (re-indexed, meta/ and stats rewritten)."""
         from calibra.coreset.export import export_lerobot

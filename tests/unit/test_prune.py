@@ -193,3 +193,10 @@ def test_a_coreset_of_another_format_exports_as_lerobot_v30(tmp_path):
                          "GROUP BY episode_index ORDER BY episode_index")["a"].to_list()
     for new, old in enumerate(data["keep_episode_ids"]):
         np.testing.assert_array_equal(np.array(actions[new], np.float32), episodes[old].action)
+
+
+def test_diagnose_regime_is_python_api(make_dataset):
+    with calibra.open(make_dataset(n_episodes=10, defects={"dropped_frames": 0.3}, seed=23)) as ds:
+        regime = ds.diagnose_regime()
+    assert regime["regime"] in ("LOW", "MODERATE", "HIGH") and regime["corruption_detected"]
+    assert regime["recommended"]["quality_filter"] and regime["explanation"]
