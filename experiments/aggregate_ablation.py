@@ -1,6 +1,8 @@
-"""Turn ablation_benchmark.py's JSON into the table: per strategy, the mean improvement in held-out
-action MSE over random at the same keep fraction, the mean rank among strategies, and win / tie /
-loss against random from paired t-tests over the seeds (scipy, p < 0.05), per dataset and keep.
+"""Turn ablation_benchmark.py's JSON into the table: per strategy, the mean (and, as the ratios are
+heavy-tailed where a tiny coreset makes the MLP extrapolate wildly, the median) improvement in
+held-out action MSE over random at the same keep fraction, the mean rank among strategies, and
+win / tie / loss against random from paired t-tests over the seeds (scipy, p < 0.05), per dataset
+and keep.
 
     python experiments/aggregate_ablation.py experiments/results/ablation.json [--markdown]
 """
@@ -45,6 +47,7 @@ def aggregate(report: dict) -> dict:
                           "full": float(np.mean(runs["full"]["1.0"])),
                           **{s: float(v.mean()) for s, v in table.items()}})
     summary = {s: {"mean_improvement_over_random": float(np.mean(p["improvement"])),
+                   "median_improvement_over_random": float(np.median(p["improvement"])),
                    "mean_rank": float(np.mean(p["rank"])), "win": p["win"], "tie": p["tie"], "loss": p["loss"],
                    "cells": len(p["rank"])}
                for s, p in per_strategy.items()}
@@ -52,11 +55,12 @@ def aggregate(report: dict) -> dict:
 
 
 def markdown(result: dict) -> str:
-    lines = ["| strategy | mean MSE improvement over random | mean rank | win / tie / loss vs random |",
-             "| --- | ---: | ---: | --- |"]
+    lines = ["| strategy | MSE improvement over random: mean | median | mean rank | win / tie / loss vs random |",
+             "| --- | ---: | ---: | ---: | --- |"]
     for s, r in result["summary"].items():
         wtl = "—" if s == "random" else f"{r['win']} / {r['tie']} / {r['loss']}"
-        lines.append(f"| {s} | {100 * r['mean_improvement_over_random']:+.1f}% | {r['mean_rank']:.2f} | {wtl} |")
+        lines.append(f"| {s} | {100 * r['mean_improvement_over_random']:+.1f}% | "
+                     f"{100 * r['median_improvement_over_random']:+.1f}% | {r['mean_rank']:.2f} | {wtl} |")
     return "\n".join(lines)
 
 
