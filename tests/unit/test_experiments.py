@@ -36,4 +36,6 @@ def test_the_ablation_table_counts_wins_ties_and_losses():
     assert (summary["good"]["win"], summary["bad"]["loss"], summary["same"]["tie"]) == (1, 1, 1)
     assert summary["good"]["mean_rank"] == 1.0 and summary["bad"]["mean_rank"] == 4.0
     assert summary["good"]["mean_improvement_over_random"] == pytest.approx((4 * 0.5 + 0.53 / 1.05) / 5)
-    assert list(summary)[0] == "good" and summary["good"]["median_improvement_over_random"] == pytest.approx(summary["good"]["mean_improvement_over_random"])
+    good = summary["good"]
+    assert list(summary)[0] == "good"
+    assert good["median_improvement_over_random"] == pytest.approx(good["mean_improvement_over_random"])
