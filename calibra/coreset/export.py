@@ -19,6 +19,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from calibra.adapters import lerobot_layout as layout
+from calibra.engine import catalog
 from calibra.engine import workspace as ws
 from calibra.engine.open import Catalog
 from calibra.errors import BadInput
@@ -103,8 +104,7 @@ def _steps_frames(cat: Catalog, kept: list[int], tasks: dict[str, int]):
     task_of = {r["episode_index"]: r["task"] for r in run_sql(cat.con, "SELECT episode_index, task FROM episodes")
                .to_pylist()}
     for ep in kept:
-        t = run_sql(cat.con, "SELECT frame_index, timestamp, action, state FROM steps WHERE episode_index = $e "
-                             "ORDER BY frame_index", {"e": ep})
+        t = run_sql(cat.con, catalog.render("coreset/export_steps"), {"episode": ep})
         n = t.num_rows
         columns = {}
         for src, dst in (("action", "action"), ("state", "observation.state")):

@@ -8,6 +8,7 @@ import pyarrow as pa
 from calibra import __version__
 from calibra.coreset import features, strategies, world_model
 from calibra.coreset.quality import Thresholds, diagnose_regime, episode_failures, episode_quality
+from calibra.engine import catalog
 from calibra.engine import workspace as ws
 from calibra.engine.open import Catalog
 from calibra.errors import BadInput
@@ -26,13 +27,14 @@ def _zscore(values: np.ndarray) -> np.ndarray:
     return (v - v.mean()) / std if std > 0 else np.zeros_like(v)
 
 
-def _by_episode(cat: Catalog, sql: str, name: str) -> dict:
-    return {r["episode_index"]: r[name] for r in run_sql(cat.con, sql).to_pylist()}
+def _signals(cat: Catalog) -> dict[int, dict]:
+    """episode_index -> nearest_distance, contact_density, action_entropy_bits_per_dim."""
+    return {r["episode_index"]: r for r in run_sql(cat.con, catalog.render("coreset/episode_signals")).to_pylist()}
 
 
-def _column(cat: Catalog, sql: str, ids: np.ndarray, name: str) -> np.ndarray:
-    rows = _by_episode(cat, sql, name)
-    return np.array([np.nan if rows.get(int(e)) is None else float(rows[int(e)]) for e in ids])
+def _column(signals: dict[int, dict], ids: np.ndarray, name: str) -> np.ndarray:
+    return np.array([np.nan if (signals.get(int(e)) or {}).get(name) is None else float(signals[int(e)][name])
+                     for e in ids])
 
 
 def _select(strategy: str, X: np.ndarray, k: int, rng, weights, cat: Catalog, pool_ids: np.ndarray) -> dict:
@@ -50,13 +52,9 @@ def _select(strategy: str, X: np.ndarray, k: int, rng, weights, cat: Catalog, po
     elif strategy == "random":
         order = [int(i) for i in rng.permutation(X.shape[0])[:k]]
     elif strategy == "influence":
-        novelty = _column(cat, "SELECT episode_index, nearest_distance FROM episode_neighbours", pool_ids,
-                          "nearest_distance")
-        contact = _column(cat, "SELECT episode_index, contact_density FROM episode_metrics", pool_ids,
-                          "contact_density")
-        entropy = _column(cat, "SELECT episode_index, action_entropy_bits_per_dim FROM episode_metrics", pool_ids,
-                          "action_entropy_bits_per_dim")
-        score = _zscore(novelty) + _zscore(contact) + _zscore(entropy)
+        signals = _signals(cat)
+        score = sum(_zscore(_column(signals, pool_ids, name))
+                    for name in ("nearest_distance", "contact_density", "action_entropy_bits_per_dim"))
         order = [int(i) for i in np.argsort(-score, kind="stable")[:k]]
         info["influence"] = {int(pool_ids[i]): float(score[i]) for i in order}
     elif strategy == "world-model":
@@ -129,8 +127,7 @@ def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresho
             q = np.array([quality.get(int(e), 0.5) for e in pool_ids])
             weights = 0.5 + 0.5 * q  # between two equally novel episodes, the better one
             if policy:
-                ent = _column(cat, "SELECT episode_index, action_entropy_bits_per_dim FROM episode_metrics",
-                              pool_ids, "action_entropy_bits_per_dim")
+                ent = _column(_signals(cat), pool_ids, "action_entropy_bits_per_dim")
                 span = np.nanmax(ent) - np.nanmin(ent) if np.isfinite(ent).any() else 0.0
                 ent = np.nan_to_num((ent - np.nanmin(ent)) / span if span > 0 else np.full_like(ent, 0.5), nan=0.5)
                 weights = weights * ((1 - entropy_weight) + entropy_weight * ent)
@@ -141,7 +138,7 @@ def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresho
     kept = [int(pool_ids[i]) for i in order]
     kept_set = set(kept)
     pruned = sorted(int(e) for e in pool_ids if int(e) not in kept_set)
-    novelty = _by_episode(cat, "SELECT episode_index, nearest_distance FROM episode_neighbours", "nearest_distance")
+    novelty = {e: r["nearest_distance"] for e, r in _signals(cat).items()}
     rank = {e: i for i, e in enumerate(kept)}
     episodes = [{"episode_index": int(e),
                  "decision": "keep" if e in kept_set else "quality_fail" if e in fail_ids else "diversity_pruned",

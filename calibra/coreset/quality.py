@@ -8,6 +8,7 @@ import pyarrow as pa
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.reports import score as score_report
+from calibra.reports.profile import scalar_metrics
 from calibra.reports.query import run_sql
 
 # Above this ratio of velocity discontinuities to jerk spikes the discontinuities come from
@@ -86,7 +87,7 @@ def diagnose_regime(cat: Catalog, thresholds: Thresholds | None = None) -> dict:
 def episode_quality(cat: Catalog) -> dict[int, float]:
     """episode_index -> quality in [0, 1] (the weighted mean of its score-curve points)."""
     rows = score_report.curves()
-    present = set(run_sql(cat.con, "SELECT column_name FROM (DESCRIBE episode_metrics)")["column_name"].to_pylist())
+    present = set(scalar_metrics(cat))
     cat.con.register("score_curves", pa.Table.from_pylist(rows))
     try:
         sql = catalog.render("coreset/episode_quality", metric_columns=[c["metric"] for c in rows

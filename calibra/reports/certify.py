@@ -7,7 +7,6 @@ integrity findings fail certification; their warnings warn. Against a reference,
 than the reference's 90th percentile (10th where higher is better) is a warning too.
 """
 
-import duckdb
 import pyarrow as pa
 
 from calibra.engine import catalog
@@ -16,7 +15,7 @@ from calibra.exit_codes import ExitCode
 from calibra.reports.audit import POLICY_CHUNKS
 from calibra.reports.profile import CONTROL_MODES, scalar_metrics
 from calibra.reports.query import run_sql
-from calibra.resources import data_dir
+from calibra.reports.tables import read_csv
 
 RULES_CSV = "reports/certify_rules.csv"
 FINDING_REMEDIATION_CSV = "reports/finding_remediation.csv"  # what to do about each kind of finding
@@ -26,17 +25,13 @@ VERDICTS = {ExitCode.OK: "CERTIFIED", ExitCode.WARN: "PROVISIONALLY CERTIFIED", 
 FLAG_SOURCES = ("landing", "timing", "stats")
 
 
-def _csv(name: str) -> list[dict]:
-    return duckdb.sql(f"SELECT * FROM read_csv('{data_dir('sql') / name}', header = true)").to_arrow_table().to_pylist()
-
-
 def rules() -> list[dict]:
-    return _csv(RULES_CSV)
+    return read_csv(RULES_CSV)
 
 
 def finding_remedies() -> dict[str, str]:
     """check -> what to do about a finding of that kind."""
-    return {r["check"]: r["remediation"] for r in _csv(FINDING_REMEDIATION_CSV)}
+    return {r["check"]: r["remediation"] for r in read_csv(FINDING_REMEDIATION_CSV)}
 
 
 def _item(rule: str, metric, message: str, remediation: str, episodes=None, value=None, threshold=None) -> dict:
@@ -62,9 +57,7 @@ def _rule_items(rows: list[dict]) -> tuple[list[dict], list[dict]]:
 
 
 def _flag_items(cat: Catalog) -> tuple[list[dict], list[dict]]:
-    rows = run_sql(cat.con, "SELECT source, metric, severity, message, episode_index FROM flags "
-                            "WHERE source IN $sources AND severity IN ('critical', 'warning')",
-                   {"sources": list(FLAG_SOURCES)}).to_pylist()
+    rows = run_sql(cat.con, catalog.render("reports/certify_findings"), {"sources": list(FLAG_SOURCES)}).to_pylist()
     remedies = finding_remedies()
     failures, warnings = [], []
     for r in rows:
@@ -120,8 +113,7 @@ def certify(cat: Catalog, reference: dict | None = None, policy: str | None = No
     failures += flag_failures
     warnings += flag_warnings
     if reference is not None:
-        means = run_sql(cat.con, "SELECT dm.metric, dm.mean, mc.better, mc.negligible FROM dataset_metrics dm "
-                                 "JOIN metrics_catalog mc ON mc.name = dm.metric").to_pylist()
+        means = run_sql(cat.con, catalog.render("reports/metric_means")).to_pylist()
         warnings += _reference_items(means, reference, cat.info["source"])
     if strict:
         failures, warnings = failures + warnings, []

@@ -10,14 +10,14 @@ scores full marks, one a whole curve-width worse scores none.
 import sys
 from urllib.parse import quote
 
-import duckdb
 import pyarrow as pa
 
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.exit_codes import ExitCode
+from calibra.reports.profile import scalar_metrics
 from calibra.reports.query import run_sql
-from calibra.resources import data_dir
+from calibra.reports.tables import read_csv
 
 CURVES_CSV = "reports/score_curves.csv"
 DIMENSIONS_CSV = "reports/score_dimensions.csv"
@@ -27,16 +27,12 @@ CATEGORIES = ((90, "Excellent", "brightgreen"), (75, "Good", "green"), (60, "Fai
 PASS_SCORE, FAIL_SCORE = 75, 40  # exit 0 at or above PASS, 2 below FAIL, 1 between
 
 
-def _csv(name: str) -> pa.Table:
-    return duckdb.sql(f"SELECT * FROM read_csv('{data_dir('sql') / name}', header = true)").to_arrow_table()
-
-
 def curves() -> list[dict]:
-    return _csv(CURVES_CSV).to_pylist()
+    return read_csv(CURVES_CSV)
 
 
 def dimensions() -> list[dict]:
-    return _csv(DIMENSIONS_CSV).to_pylist()
+    return read_csv(DIMENSIONS_CSV)
 
 
 def relative_to(reference: dict, rows: list[dict]) -> list[dict]:
@@ -74,7 +70,7 @@ def score(cat: Catalog, reference: dict | None = None) -> dict:
     rows = curves()
     if reference is not None:
         rows = relative_to(reference, rows)
-    present = set(run_sql(cat.con, "SELECT column_name FROM (DESCRIBE episode_metrics)")["column_name"].to_pylist())
+    present = set(scalar_metrics(cat))
     metric_columns = [c["metric"] for c in rows if c["metric"] in present]
     cat.con.register("score_curves", pa.Table.from_pylist(rows))
     try:
