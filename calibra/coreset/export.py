@@ -31,6 +31,7 @@ V21_VIDEO = "videos/chunk-{chunk:03d}/{key}/episode_{episode:06d}.mp4"
 V30_DATA = "data/chunk-{chunk:03d}/file-{file:03d}.parquet"
 V30_VIDEO = "videos/{key}/chunk-{chunk:03d}/file-{file:03d}.mp4"
 V30_EPISODES = "meta/episodes/chunk-000/file-000.parquet"
+NO_TASK = "task not recorded"
 
 
 def _link(src: Path, dst: Path) -> None:
@@ -221,7 +222,7 @@ def _write(root, tmp, source_info, version, source_version, frames, task_of, vid
         ep_stats = {name: _stats(_values(table[name])) for name in numeric}
         stats.append(ep_stats)
         length = table.num_rows
-        row = {"episode_index": new, "tasks": [task_of.get(old)] if task_of.get(old) else [], "length": length,
+        row = {"episode_index": new, "tasks": [task_of.get(old) or NO_TASK], "length": length,
                "source_episode_index": old}
         if version == "v2.1":
             path = tmp / layout.V21_DATA_PATH.format(episode_chunk=new // chunks, episode_index=new)
@@ -260,7 +261,8 @@ def _write(root, tmp, source_info, version, source_version, frames, task_of, vid
         start += length
     if not episode_rows:
         raise BadInput(str(root), "no episode to export: the coreset is empty")
-    tasks = tasks or [(0, t) for t in sorted({t for t in task_of.values() if t})[:1]]
+    # LeRobot's loader needs a task for every frame: a source that records none gets one, said so.
+    tasks = tasks or [(0, t) for t in sorted({t for t in task_of.values() if t})[:1]] or [(0, NO_TASK)]
     info = dict(source_info)
     info.update({"codebase_version": version, "total_episodes": len(episode_rows), "total_frames": start,
                  "total_tasks": len(tasks), "chunks_size": chunks, "splits": {"train": f"0:{len(episode_rows)}"}})
@@ -289,14 +291,28 @@ def _write(root, tmp, source_info, version, source_version, frames, task_of, vid
         meta.parent.mkdir(parents=True, exist_ok=True)
         pq.write_table(pa.Table.from_pylist([{k: v for k, v in r.items() if k != "source_episode_index"}
                                              for r in episode_rows]), meta)
-        pq.write_table(pa.table({"task_index": pa.array([i for i, _ in tasks], pa.int64()),
-                                 "task": pa.array([t for _, t in tasks], pa.string())}), tmp / layout.TASKS_PARQUET)
+        pq.write_table(_tasks_table(tasks), tmp / layout.TASKS_PARQUET)
     merged = {name: _merge([s[name] for s in stats]) for name in stats[0]}
     (tmp / layout.STATS_JSON).write_text(json.dumps(merged, indent=2))
     (tmp / layout.INFO_PATH).write_text(json.dumps(info, indent=4))
     return {"codebase_version": version, "n_episodes": len(episode_rows), "n_frames": start,
             "videos_linked": videos_linked,
             "episode_map": {r["source_episode_index"]: r["episode_index"] for r in episode_rows}}
+
+
+def _tasks_table(tasks: list[tuple[int, str]]) -> pa.Table:
+    """meta/tasks.parquet as LeRobot writes it: pandas' index holds the task text."""
+    pandas = {"index_columns": ["__index_level_0__"],
+              "column_indexes": [{"name": None, "field_name": None, "pandas_type": "unicode", "numpy_type": "object",
+                                  "metadata": {"encoding": "UTF-8"}}],
+              "columns": [{"name": "task_index", "field_name": "task_index", "pandas_type": "int64",
+                           "numpy_type": "int64", "metadata": None},
+                          {"name": None, "field_name": "__index_level_0__", "pandas_type": "unicode",
+                           "numpy_type": "object", "metadata": None}],
+              "attributes": {}, "creator": {"library": "calibra"}, "pandas_version": "2.2.0"}
+    table = pa.table({"task_index": pa.array([i for i, _ in tasks], pa.int64()),
+                      "__index_level_0__": pa.array([t for _, t in tasks], pa.string())})
+    return table.replace_schema_metadata({b"pandas": json.dumps(pandas).encode()})
 
 
 def _jsonl(path: Path, rows: list[dict]) -> None:

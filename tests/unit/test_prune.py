@@ -1,6 +1,7 @@
 """calibra prune and --export on generated datasets."""
 
 import json
+import os
 import shutil
 
 import pytest
@@ -200,3 +201,29 @@ def test_diagnose_regime_is_python_api(make_dataset):
         regime = ds.diagnose_regime()
     assert regime["regime"] in ("LOW", "MODERATE", "HIGH") and regime["corruption_detected"]
     assert regime["recommended"]["quality_filter"] and regime["explanation"]
+
+
+LEROBOT_PYTHON = os.environ.get("LEROBOT_PYTHON")  # a Python with lerobot (and torch) installed
+LOAD_LAST_FRAME = """
+import sys
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+ds = LeRobotDataset(repo_id="calibra/export", root=sys.argv[1])
+item = ds[len(ds) - 1]
+print(len(ds), ds.num_episodes, int(item["episode_index"]), item["task"])
+"""
+
+
+@pytest.mark.skipif(LEROBOT_PYTHON is None, reason="LeRobot's loader needs torch and torchvision, too heavy for CI: "
+                                                   "set LEROBOT_PYTHON to a Python with lerobot installed")
+def test_lerobots_own_loader_reads_the_v30_export(make_dataset, tmp_path):
+    import subprocess
+
+    root = make_dataset(n_episodes=10, seed=24)
+    out = tmp_path / "for_lerobot"
+    data = _prune([str(root), "--keep", "0.5", "--export", str(out), "--export-version", "v3.0"])
+    p = subprocess.run([LEROBOT_PYTHON, "-c", LOAD_LAST_FRAME, str(out)], capture_output=True, text=True,
+                       timeout=600, env={**os.environ, "HF_HUB_OFFLINE": "1"})
+    assert p.returncode == 0, p.stderr[-2000:]
+    frames, episodes, last, task = p.stdout.split(maxsplit=3)
+    assert int(frames) == data["export"]["n_frames"] and int(episodes) == int(last) + 1 == len(data["keep_episode_ids"])
+    assert task.strip()
