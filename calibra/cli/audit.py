@@ -12,13 +12,10 @@ from calibra.reports.audit import POLICY_CHUNKS
 
 
 @common.handle_errors
-@common.source_options()
+@common.dataset_options()
 def audit(
     dataset: common.Source,
     json_out: common.JsonFlag = False,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
     outliers: Annotated[int, typer.Option(help="How many outlier rows to show.")] = 25,
     policy: Annotated[str | None, typer.Option(
         help="act, diffusion, gr00t or pi0: list episodes shorter than its action chunk.")] = None,
@@ -26,7 +23,7 @@ def audit(
     sigma_limit: common.SigmaLimit = None,
     html_out: Annotated[Path | None, typer.Option(
         "--html-out", help="Also write the report as one self-contained HTML page with plots.")] = None,
-    source_options: dict | None = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Audit a dataset: summary, metric means with 95% intervals, findings, outlier episodes.
 
@@ -35,7 +32,7 @@ def audit(
     if policy is not None and policy not in POLICY_CHUNKS:
         raise typer.BadParameter(f"'{policy}' is not one of {', '.join(POLICY_CHUNKS)}", param_hint="--policy")
     started = time.perf_counter()
-    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out,
+    with common.opened(dataset, src, quiet=json_out,
                        gripper_dims=common.parse_dims(gripper_dims), sigma_limit=sigma_limit) as ds:
         report = ds.audit(outlier_limit=outliers, policy=policy)
         if html_out:

@@ -16,7 +16,7 @@ from calibra.reports.profile import CONTROL_MODES
 
 
 @common.handle_errors
-@common.source_options()
+@common.dataset_options()
 def card(
     dataset: common.Source,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write the card to FILE (else stdout).")] = None,
@@ -28,10 +28,7 @@ def card(
     policy: Annotated[str | None, typer.Option(help="act, diffusion, gr00t or pi0: that family's thresholds.")] = None,
     control_mode: Annotated[str | None, typer.Option("--control-mode", help="position or velocity.")] = None,
     json_out: common.JsonFlag = False,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
-    source_options: dict | None = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Write the dataset's quality card: certification badge, score, per-metric status table.
 
@@ -44,8 +41,8 @@ def card(
     target = repo_id or (hub.parse_hub_id(dataset) or (None,))[0]
     if push and target is None:
         raise BadInput(dataset, "is not a Hub dataset: name the repo to push to with --repo-id")
-    profile = references.load(reference, workspace) if reference else None
-    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out) as ds:
+    profile = references.load(reference, src.workspace) if reference else None
+    with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.card(profile, policy, control_mode)
     if out:
         ws.write_text(out, result["markdown"])

@@ -33,7 +33,7 @@ def print_certificate(console, result: dict) -> None:
 
 
 @common.handle_errors
-@common.source_options()
+@common.dataset_options()
 def certify(
     dataset: common.Source,
     reference: common.Reference = None,
@@ -42,10 +42,7 @@ def certify(
         "--control-mode", help="position or velocity (default: the reference's, else position).")] = None,
     strict: Annotated[bool, typer.Option("--strict", help="Warnings count as failures.")] = False,
     json_out: common.JsonFlag = False,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
-    source_options: dict | None = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Certify a dataset for training: exit 0 CERTIFIED, 1 PROVISIONALLY CERTIFIED, 2 NOT CERTIFIED.
 
@@ -55,8 +52,8 @@ def certify(
         raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
     if control_mode is not None and control_mode not in CONTROL_MODES:
         raise BadInput(control_mode, f"is not a control mode ({', '.join(CONTROL_MODES)})")
-    profile = references.load(reference, workspace) if reference else None
-    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out) as ds:
+    profile = references.load(reference, src.workspace) if reference else None
+    with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.certify(profile, policy, control_mode, strict)
     if json_out:
         common.print_json(result)

@@ -7,6 +7,7 @@ import math
 import os
 import sys
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from typing import Annotated
 
 import typer
@@ -49,8 +50,24 @@ SOURCE_FLAGS = (
 )
 
 
-def source_options(format_flag: str = "--format"):
-    """Give a command the flags of SOURCE_FLAGS; it receives their values as one dict, ``source_options``.
+@dataclass
+class SourceArgs:
+    """Where a command finds its dataset: the workspace, the action / state columns, and how to read
+    a source that is not LeRobot (the SOURCE_FLAGS, None where unset)."""
+
+    workspace: str | None = None
+    action_key: str | None = None
+    state_key: str | None = None
+    options: dict = field(default_factory=dict)
+
+
+# The options every dataset command takes besides SOURCE_FLAGS: parameter name -> its annotation.
+DATASET_FLAGS = {"workspace": Workspace, "action_key": ActionKey, "state_key": StateKey}
+
+
+def dataset_options(format_flag: str = "--format"):
+    """Give a command --workspace, --action-key, --state-key and the SOURCE_FLAGS; it receives them
+    as one ``src`` (SourceArgs).
 
     typer reads a command's signature, so the wrapper's signature is the command's plus these flags
     (``format_flag`` renames --format where a command already uses it for its output).
@@ -58,8 +75,9 @@ def source_options(format_flag: str = "--format"):
 
     def decorate(command):
         signature = inspect.signature(command)
-        kept = [p for p in signature.parameters.values() if p.name != "source_options"]
-        added = []
+        kept = [p for p in signature.parameters.values() if p.name != "src"]
+        added = [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=None, annotation=kind)
+                 for name, kind in DATASET_FLAGS.items()]
         for flag, name, kind, help_text in SOURCE_FLAGS:
             option = typer.Option(format_flag if name == "format" else flag, help=help_text,
                                   rich_help_panel="Reading other formats")
@@ -68,8 +86,9 @@ def source_options(format_flag: str = "--format"):
 
         @functools.wraps(command)
         def wrapper(*args, **kwargs):
-            options = {name: kwargs.pop(name, None) for _, name, _, _ in SOURCE_FLAGS}
-            return command(*args, source_options=options, **kwargs)
+            src = SourceArgs(*(kwargs.pop(name, None) for name in DATASET_FLAGS),
+                             options={name: kwargs.pop(name, None) for _, name, _, _ in SOURCE_FLAGS})
+            return command(*args, src=src, **kwargs)
 
         wrapper.__signature__ = signature.replace(parameters=kept + added)
         return wrapper
@@ -144,13 +163,13 @@ def progress(enabled: bool = True):
 
 
 @contextmanager
-def opened(source: str, workspace, action_key, state_key, source_options, quiet: bool = False, **options):
+def opened(source: str, src: SourceArgs, quiet: bool = False, **options):
     """Open a dataset for a command, with the progress display, and close it afterwards."""
     from calibra.dataset import open_dataset
 
     with progress(not quiet) as step:
-        ds = open_dataset(source, workspace, action_key, state_key, on_step=step, source_options=source_options,
-                          **options)
+        ds = open_dataset(source, src.workspace, src.action_key, src.state_key, on_step=step,
+                          source_options=src.options, **options)
     try:
         yield ds
     finally:

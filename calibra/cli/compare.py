@@ -40,22 +40,19 @@ def print_comparison(console, result: dict) -> None:
 
 
 @common.handle_errors
-@common.source_options()
+@common.dataset_options()
 def compare(
     dataset: common.Source,
     reference: Annotated[str, typer.Argument(help="A reference profile's name (see `calibra references`).")],
     json_out: common.JsonFlag = False,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
-    source_options: dict | None = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Compare a dataset with a reference: per-metric yours / reference / Δ with ▲▼, what it means, what to do.
 
     Example: calibra compare ../shared/data/lerobot_v30_piper_smolvla_carrot_mango lerobot_v30_piper_act_grape
     """
-    profile = references.load(reference, workspace)
-    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out) as ds:
+    profile = references.load(reference, src.workspace)
+    with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.compare(profile)
     if json_out:
         common.print_json(result)

@@ -3,40 +3,34 @@
 
 
 from calibra.cli import common
-from calibra.dataset import open_dataset
 from calibra.engine.catalog import LANDING_VIEWS, METRIC_VIEWS
 
 
 @common.handle_errors
-@common.source_options()
+@common.dataset_options()
 def land(
     source: common.Source,
     json_out: common.JsonFlag = False,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
-    source_options: dict | None = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Land a source (or reuse its landing) and print its workspace folder and views.
 
     Example: calibra land lerobot/pusht && duckdb ~/.cache/calibra/datasets/lerobot__pusht-*/calibra.duckdb
     """
-    with common.progress(not json_out) as step:
-        ds = open_dataset(source, workspace, action_key, state_key, on_step=step, source_options=source_options)
-    steps_dir = ds.workspace / "steps"
-    result = {
-        "format": ds.info["format"],
-        "format_version": ds.info["format_version"],
-        "workspace": str(ds.workspace),
-        "database": str(ds.workspace / "calibra.duckdb"),
-        "views": list(LANDING_VIEWS + METRIC_VIEWS),
-        "n_episodes": ds.info["n_episodes"],
-        "n_frames": ds.info["n_frames"],
-        # Parquet formats are read where they lie; the others were streamed into steps/.
-        "steps_files": [f for f in ds.info["steps"]["files"] if str(steps_dir) in f],
-        "materialisation": ds.materialisation,
-    }
-    ds.close()
+    with common.opened(source, src, quiet=json_out) as ds:
+        steps_dir = ds.workspace / "steps"
+        result = {
+            "format": ds.info["format"],
+            "format_version": ds.info["format_version"],
+            "workspace": str(ds.workspace),
+            "database": str(ds.workspace / "calibra.duckdb"),
+            "views": list(LANDING_VIEWS + METRIC_VIEWS),
+            "n_episodes": ds.info["n_episodes"],
+            "n_frames": ds.info["n_frames"],
+            # Parquet formats are read where they lie; the others were streamed into steps/.
+            "steps_files": [f for f in ds.info["steps"]["files"] if str(steps_dir) in f],
+            "materialisation": ds.materialisation,
+        }
     if json_out:
         common.print_json(result)
         return

@@ -11,7 +11,7 @@ from calibra.reports.profile import CONTROL_MODES
 
 
 @common.handle_errors
-@common.source_options()
+@common.dataset_options()
 def profile(
     dataset: common.Source,
     name: Annotated[str, typer.Option("--name", help="The reference's name (its file is NAME.json).")],
@@ -21,10 +21,7 @@ def profile(
     out_dir: Annotated[Path | None, typer.Option(
         "--out-dir", help="Write NAME.json here (default $CALIBRA_HOME/references).")] = None,
     json_out: common.JsonFlag = False,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
-    source_options: dict | None = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Write a reference profile: metric means, intervals and spread, fps, dims, episodes, source, date.
 
@@ -34,9 +31,9 @@ def profile(
         raise typer.BadParameter(f"'{control_mode}' is not one of {', '.join(CONTROL_MODES)}",
                                  param_hint="--control-mode")
     references.check_name(name)
-    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out) as ds:
+    with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.profile(name, control_mode, description)
-    path = references.save(result, out_dir, workspace)
+    path = references.save(result, out_dir, src.workspace)
     if json_out:
         common.print_json({**result, "path": str(path)})
         return

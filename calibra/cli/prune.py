@@ -38,7 +38,7 @@ def print_prune(console, r: dict) -> None:
 
 
 @common.handle_errors
-@common.source_options()
+@common.dataset_options()
 def prune(
     dataset: common.Source,
     keep: Annotated[float, typer.Option(help="Fraction of the episodes to keep.")] = 0.3,
@@ -65,10 +65,7 @@ def prune(
     export_version: Annotated[str | None, typer.Option(
         "--export-version", help="v2.1 or v3.0 (default: the source's own).")] = None,
     json_out: common.JsonFlag = False,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
-    source_options: dict | None = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Select a coreset: a quality filter (when the regime calls for it), then a selection strategy.
 
@@ -77,7 +74,7 @@ def prune(
     if policy is not None and policy not in POLICY_CHUNKS:
         raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
     thresholds = Thresholds(max_spike_rate, max_vel_disc_rate, max_dropout, min_ldlj, min_length)
-    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out) as ds:
+    with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.prune(keep=keep, strategy=strategy, thresholds=thresholds, quality_filter=quality_filter,
                           quality_only=quality_only, policy=policy, entropy_weight=entropy_weight, seed=seed)
         if export:

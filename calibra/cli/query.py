@@ -11,7 +11,6 @@ import typer
 from rich.table import Table
 
 from calibra.cli import common
-from calibra.dataset import open_dataset
 from calibra.engine import workspace as ws
 from calibra.reports.query import run_sql, run_sql_all
 
@@ -59,7 +58,7 @@ def _write(table: pa.Table, fmt: str, out: Path | None) -> None:
 
 
 @common.handle_errors
-@common.source_options(format_flag="--source-format")
+@common.dataset_options(format_flag="--source-format")
 def query(
     dataset: Annotated[str | None, typer.Argument(help="A dataset (folder or Hub ID); with --all, the SQL.")] = None,
     sql: Annotated[str | None, typer.Argument(help="The SQL; '-' reads it from stdin.")] = None,
@@ -68,10 +67,7 @@ def query(
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write to FILE instead of stdout.")] = None,
     param: Annotated[list[str] | None, typer.Option(
         "--param", "-p", help="Bind $name: -p name=value (repeatable).")] = None,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
-    source_options: dict | None = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Run SQL over a dataset's views: steps, episodes, episode_metrics, dataset_metrics,
     flags, outliers, findings, timing, metrics_catalog.
@@ -94,12 +90,8 @@ def query(
             raise typer.BadParameter(f"'{item}' is not name=value", param_hint="--param")
         params[name] = value
     if all_datasets:
-        table = run_sql_all(workspace, sql, params)
+        table = run_sql_all(src.workspace, sql, params)
     else:
-        with common.progress() as step:
-            ds = open_dataset(dataset, workspace, action_key, state_key, on_step=step, source_options=source_options)
-        try:
+        with common.opened(dataset, src) as ds:
             table = run_sql(ds.con, sql, params)
-        finally:
-            ds.close()
     _write(table, fmt, out)

@@ -43,16 +43,13 @@ def print_score(console, result: dict) -> None:
 
 
 @common.handle_errors
-@common.source_options()
+@common.dataset_options()
 def score(
     dataset: common.Source,
     reference: common.Reference = None,
     json_out: common.JsonFlag = False,
     badge: Annotated[bool, typer.Option("--badge", help="Print a shields.io Markdown badge only.")] = False,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
-    source_options: dict | None = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Score a dataset 0-100: temporal 25, smoothness 35, coverage 25, task structure 15.
 
@@ -60,8 +57,8 @@ def score(
 
     Example: calibra score ../shared/data/lerobot_v30_so101_record_test --badge
     """
-    profile = references.load(reference, workspace) if reference else None  # an unknown name fails first
-    with common.opened(dataset, workspace, action_key, state_key, source_options, quiet=json_out or badge) as ds:
+    profile = references.load(reference, src.workspace) if reference else None  # an unknown name fails first
+    with common.opened(dataset, src, quiet=json_out or badge) as ds:
         result = ds.score(reference=profile)
     if json_out:
         common.print_json(result)
