@@ -12,8 +12,6 @@ experiments/aggregate_ablation.py turns into the table.
 """
 
 import argparse
-import json
-import platform
 import sys
 import time
 from pathlib import Path
@@ -21,6 +19,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _report import emit, machine, params  # noqa: E402
 
 import calibra  # noqa: E402
 from calibra.coreset.prune import STRATEGIES, choose  # noqa: E402
@@ -133,15 +135,10 @@ def main() -> None:
                         runs[strategy].setdefault(str(keep), []).append(mse)
             results[folder.name] = {"episodes": len(ids), "runs": runs}
         print(f"{folder.name}: done ({time.perf_counter() - started:.0f} s)", file=sys.stderr)
-    report = {"machine": {"platform": platform.platform(), "python": platform.python_version()},
-              "params": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+    report = {"machine": machine(), "params": params(args),
               "model": f"MLP state->action, 2x{HIDDEN} ReLU, Adam 1e-3, batch 256, numpy",
               "seconds": time.perf_counter() - started, "datasets": results}
-    text = json.dumps(report, indent=2)
-    print(text)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+    emit(report, args.out)
 
 
 if __name__ == "__main__":

@@ -23,8 +23,6 @@ Prints one JSON document.
 """
 
 import argparse
-import json
-import platform
 import shutil
 import sys
 import tempfile
@@ -34,6 +32,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _report import emit, machine, params  # noqa: E402
 from bench_audit import evict, measure  # noqa: E402  (one way of measuring, shared by the benches)
 
 from calibra.synth import hdf5_writer, mcap_writer, simulate_dataset  # noqa: E402
@@ -121,19 +120,14 @@ def main() -> None:
         results[name] = row
     small, large = results["hdf5_small"]["landing"], results["hdf5_large"]["landing"]
     report = {
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "cpus": __import__("os").cpu_count()},
-        "params": vars(args) | {"scratch": str(scratch), "out": str(args.out) if args.out else None},
+        "machine": machine(),
+        "params": params(args) | {"scratch": str(scratch)},
         "generate_s": generate_s,
         "results": results,
         "landing_peak_rss_growth_small_to_large": large.get("peak_rss_mb", 0) / max(small.get("peak_rss_mb", 1), 1),
         "hdf5_large_file_over_landing_peak_rss": results["hdf5_large"]["file_mb"] / max(large.get("peak_rss_mb", 1), 1),
     }
-    text = json.dumps(report, indent=2)
-    print(text)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+    emit(report, args.out)
     if args.scratch is None:
         shutil.rmtree(scratch, ignore_errors=True)
 

@@ -17,9 +17,6 @@ Prints one JSON document.
 """
 
 import argparse
-import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -27,6 +24,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _report import emit, machine, params  # noqa: E402
 
 from calibra.coreset import features, strategies  # noqa: E402
 from calibra.metrics.coverage import signature_batch  # noqa: E402
@@ -96,19 +97,15 @@ def main() -> None:
                         "apricot_objective": strategies.facility_objective(sub, theirs)})
 
     report = {
-        "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count()},
-        "params": {k2: (str(v) if isinstance(v, Path) else v) for k2, v in vars(args).items()},
+        "machine": machine(),
+        "params": params(args),
         "features": {"episodes": len(X), "dims": int(X.shape[1]), "seconds_to_make": make_s},
         "keep": k,
         "strategies": results,
         "plain_python": python,
         "apricot": apricot,
     }
-    text = json.dumps(report, indent=2)
-    print(text)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+    emit(report, args.out)
 
 
 if __name__ == "__main__":

@@ -49,6 +49,21 @@ def make_dataset(tmp_path):
     return factory
 
 
+def plant_nan(root: Path, episode: int, frame: int, dim: int) -> None:
+    """Overwrite one action value of a generated LeRobot episode with NaN, in place."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    victim = next(root.rglob(f"episode_{episode:06d}.parquet"))
+    t = pq.read_table(victim)
+    a = np.array(t["action"].to_pylist(), dtype=np.float32)
+    a[frame, dim] = np.nan
+    t = t.set_column(t.column_names.index("action"), "action",
+                     pa.FixedSizeListArray.from_arrays(pa.array(a.ravel()), a.shape[1]))
+    pq.write_table(t, victim)
+
+
 def shared_datasets(prefix: str) -> list[Path]:
     if not SHARED_DATA.is_dir():
         return []

@@ -32,19 +32,9 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
-app.command(name="audit")(audit.audit)
-app.command(name="query")(query.query)
-app.command(name="demo")(demo.demo)
-app.command(name="land")(land.land)
-app.command(name="corrupt")(corrupt.corrupt)
-app.command(name="score")(score.score)
-app.command(name="certify")(certify.certify)
-app.command(name="profile")(profile.profile)
-app.command(name="references")(references.references)
-app.command(name="claims")(claims.claims)
-app.command(name="compare")(compare.compare)
-app.command(name="card")(card.card)
-app.command(name="prune")(prune.prune)
+for module in (audit, query, demo, land, corrupt, score, certify, profile, references, claims, compare, card, prune):
+    name = module.__name__.rsplit(".", 1)[1]
+    app.command(name=name)(getattr(module, name))  # each module holds one command, named as the module
 
 
 def _version(value: bool) -> None:

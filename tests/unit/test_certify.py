@@ -2,15 +2,13 @@
 
 import json
 
-import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 import pytest
 from typer.testing import CliRunner
 
 import calibra
 from calibra.cli.main import app
 from calibra.reports import certify as certify_report
+from tests.conftest import plant_nan
 
 
 def _certify(args):
@@ -18,19 +16,9 @@ def _certify(args):
     return result, json.loads(result.stdout) if result.stdout.strip().startswith("{") else None
 
 
-def _plant_nan(root, episode: int) -> None:
-    victim = next(root.rglob(f"episode_{episode:06d}.parquet"))
-    t = pq.read_table(victim)
-    a = np.array(t["action"].to_pylist(), dtype=np.float32)
-    a[3, 1] = np.nan
-    t = t.set_column(t.column_names.index("action"), "action",
-                     pa.FixedSizeListArray.from_arrays(pa.array(a.ravel()), a.shape[1]))
-    pq.write_table(t, victim)
-
-
 def test_nan_values_fail_certification_with_a_numbered_remedy(make_dataset):
     root = make_dataset(n_episodes=8, defects={})
-    _plant_nan(root, 2)
+    plant_nan(root, episode=2, frame=3, dim=1)
     result, data = _certify([str(root)])
     assert result.exit_code == 2 and data["verdict"] == "NOT CERTIFIED"
     nan = [f for f in data["failures"] if f["rule"] == "nan_values"]

@@ -7,6 +7,7 @@ import pyarrow.parquet as pq
 from typer.testing import CliRunner
 
 from calibra.cli.main import app
+from tests.conftest import plant_nan
 
 runner = CliRunner()
 STATE_METRICS = {"frozen_state_fraction", "stuck_joint_fraction", "action_obs_lag", "action_state_divergence",
@@ -39,17 +40,8 @@ def test_one_frame_episode(make_dataset):
 
 
 def test_nan_values_are_a_critical_flag_whatever_the_dataset_size(make_dataset):
-    import numpy as np
-    import pyarrow as pa
-
     root = make_dataset(n_episodes=3)  # too few episodes for outliers: the rule is absolute
-    victim = next(root.rglob("episode_000001.parquet"))
-    t = pq.read_table(victim)
-    a = np.array(t["action"].to_pylist(), dtype=np.float32)
-    a[4, 2] = np.nan
-    t = t.set_column(t.column_names.index("action"), "action",
-                     pa.FixedSizeListArray.from_arrays(pa.array(a.ravel()), a.shape[1]))
-    pq.write_table(t, victim)
+    plant_nan(root, episode=1, frame=4, dim=2)
     report = json.loads(runner.invoke(app, ["audit", str(root), "--json"]).stdout)
     critical = [f for f in report["findings"] if f["severity"] == "critical"]
     assert [(f["check"], f["episode_index"]) for f in critical] == [("nan_count", 1)]

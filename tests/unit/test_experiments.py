@@ -10,7 +10,7 @@ import pytest
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 
 
-@pytest.mark.parametrize("script", sorted(p.name for p in EXPERIMENTS.glob("*.py")))
+@pytest.mark.parametrize("script", sorted(p.name for p in EXPERIMENTS.glob("*.py") if not p.name.startswith("_")))
 def test_every_experiment_answers_help(script):
     p = subprocess.run([sys.executable, str(EXPERIMENTS / script), "--help"], capture_output=True, text=True,
                        timeout=120)
