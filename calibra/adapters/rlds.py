@@ -178,7 +178,8 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
         raise BadInput(spec_path, "has no 'steps' feature: not an RLDS dataset")
     leaves = dict(_leaves(tfds, features["steps"].feature))
     kinds = {k: _kind(tfds, c) for k, c in leaves.items()}
-    numeric = {k: c for k, c in leaves.items() if kinds[k] == "numeric"}
+    # Numeric step features of a fixed shape (a dimension of None varies per step: not a column).
+    numeric = {k: c for k, c in leaves.items() if kinds[k] == "numeric" and None not in tuple(c.shape or ())}
     action_keys = _resolve_key(action_key, ("action",), numeric, "action", spec_path)
     if not action_keys:
         raise BadInput(spec_path, f"has no steps/action feature; name one with --action-key "
