@@ -15,7 +15,8 @@ FROM timing
 WHERE abs(measured_fps / declared_fps - 1) > 0.05  -- 5%: beyond any recorder's rounding
 UNION ALL
 SELECT 'timing', 'dataset', NULL, 'synthetic_timestamps', max_grid_offset_s, NULL, 'info',
-       'timestamps are exactly frame_index / fps (as LeRobot''s recorder writes them): jitter_cv and '
+       'timestamps are exactly frame_index / fps (as LeRobot''s recorder writes them, or as calibra places '
+       || 'frames where the source stores no clock): jitter_cv and '
        || 'dropout_rate read zero by construction and say nothing about the real clock'
 FROM timing
 WHERE on_grid
