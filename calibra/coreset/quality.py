@@ -3,12 +3,9 @@ whether the filter runs at all."""
 
 from dataclasses import asdict, dataclass
 
-import pyarrow as pa
-
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.reports import score as score_report
-from calibra.reports.profile import scalar_metrics
 from calibra.reports.query import run_sql
 
 # Above this ratio of velocity discontinuities to jerk spikes the discontinuities come from
@@ -86,13 +83,5 @@ def diagnose_regime(cat: Catalog, thresholds: Thresholds | None = None) -> dict:
 
 def episode_quality(cat: Catalog) -> dict[int, float]:
     """episode_index -> quality in [0, 1] (the weighted mean of its score-curve points)."""
-    rows = score_report.curves()
-    present = set(scalar_metrics(cat))
-    cat.con.register("score_curves", pa.Table.from_pylist(rows))
-    try:
-        sql = catalog.render("coreset/episode_quality", metric_columns=[c["metric"] for c in rows
-                                                                         if c["metric"] in present])
-        out = run_sql(cat.con, sql).to_pylist()
-    finally:
-        cat.con.unregister("score_curves")
+    out = score_report.run_on_curves(cat, "coreset/episode_quality", score_report.curves())
     return {r["episode_index"]: r["quality"] for r in out}

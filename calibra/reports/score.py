@@ -60,6 +60,18 @@ def exit_code(score: float) -> ExitCode:
     return ExitCode.WARN if score >= FAIL_SCORE else ExitCode.FAIL
 
 
+def run_on_curves(cat: Catalog, template: str, rows: list[dict]) -> list[dict]:
+    """Run ``sql/<template>.sql`` (which includes episode_points) with ``rows`` as the score_curves
+    table, over the curve metrics this dataset has."""
+    present = set(scalar_metrics(cat))
+    cat.con.register("score_curves", pa.Table.from_pylist(rows))
+    try:
+        sql = catalog.render(template, metric_columns=[c["metric"] for c in rows if c["metric"] in present])
+        return run_sql(cat.con, sql).to_pylist()
+    finally:
+        cat.con.unregister("score_curves")
+
+
 def score(cat: Catalog, reference: dict | None = None) -> dict:
     """The score of an open dataset as plain data (what ``calibra score --json`` prints).
 
@@ -70,13 +82,7 @@ def score(cat: Catalog, reference: dict | None = None) -> dict:
     rows = curves()
     if reference is not None:
         rows = relative_to(reference, rows)
-    present = set(scalar_metrics(cat))
-    metric_columns = [c["metric"] for c in rows if c["metric"] in present]
-    cat.con.register("score_curves", pa.Table.from_pylist(rows))
-    try:
-        scored = run_sql(cat.con, catalog.render("reports/score", metric_columns=metric_columns)).to_pylist()
-    finally:
-        cat.con.unregister("score_curves")
+    scored = run_on_curves(cat, "reports/score", rows)
     result_dims, earned, possible, unmeasured = {}, 0.0, 0.0, []
     for dim in dimensions():
         mine = [r for r in scored if r["dimension"] == dim["dimension"]]
