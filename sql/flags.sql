@@ -36,20 +36,16 @@ UNION ALL
 SELECT 'pairs', 'episode', episode_b, 'near_duplicate', distance, threshold, 'warning',
        printf('near-duplicate of episode %d (signature RMS distance %.3g < %.3g)', episode_a, distance, threshold)
 FROM near_duplicates
-{% if 'nan_count' in metrics %}UNION ALL
+{% for metric, severity, message in [
+    ("nan_count", "critical", "%d NaN or infinite values in action or state: normalisation and training break on them"),
+    ("frame_index_gaps", "warning", "%d frame indices missing or repeated in the episode: lost rows or a broken boundary"),
+] if metric in metrics %}UNION ALL
 -- Integrity counts that are wrong at any size, however many episodes share them.
-SELECT 'integrity', 'episode', episode_index, 'nan_count', nan_count, 0, 'critical',
-       printf('%d NaN or infinite values in action or state: normalisation and training break on them',
-              nan_count::BIGINT)
+SELECT 'integrity', 'episode', episode_index, {{ metric | literal }}, {{ metric | ident }}, 0, {{ severity | literal }},
+       printf({{ message | literal }}, {{ metric | ident }}::BIGINT)
 FROM episode_metrics
-WHERE nan_count > 0
-{% endif %}{% if 'frame_index_gaps' in metrics %}UNION ALL
-SELECT 'integrity', 'episode', episode_index, 'frame_index_gaps', frame_index_gaps, 0, 'warning',
-       printf('%d frame indices missing or repeated in the episode: lost rows or a broken boundary',
-              frame_index_gaps::BIGINT)
-FROM episode_metrics
-WHERE frame_index_gaps > 0
-{% endif %}{% if 'action_dim_static' in metrics %}UNION ALL
+WHERE {{ metric | ident }} > 0
+{% endfor %}{% if 'action_dim_static' in metrics %}UNION ALL
 -- A dimension commanded to one value on more than 80% of steps in more than 80% of the episodes.
 SELECT 'integrity', 'dataset', NULL, 'static_dimension', n_static / n, 0.8, 'warning',
        printf('action dimension %d keeps its value on more than 80%% of steps in %d of %d episodes: an unused '
