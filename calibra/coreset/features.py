@@ -5,7 +5,7 @@ over the dataset, then projected on its leading principal components."""
 import numpy as np
 
 from calibra.engine.open import Catalog
-from calibra.metrics.coverage import standardise_signatures
+from calibra.metrics.neighbours import standardise_signatures
 from calibra.reports.query import run_sql
 
 FEATURE = "action_signature"

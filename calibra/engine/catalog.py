@@ -13,17 +13,16 @@ import pyarrow as pa
 
 from calibra import sqlfiles
 from calibra.confidence import CONFIDENCE
+from calibra.engine import kernels
 from calibra.engine import workspace as ws
 from calibra.engine.macros import Macro
-from calibra.metrics import udfs
-from calibra.metrics.smoothness import JERK_SIGMA as DEFAULT_JERK_SIGMA
+from calibra.metrics.frames import DEFAULT_JERK_SIGMA
 from calibra.resources import data_dir
 
 # Views over the landing, in dependency order (DuckDB binds a view when it is created).
-LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings", "dataset_constants", "trajectories",
-                 "stats_check")
-# Views with one row per episode already: their macros are scalar, the pass has no GROUP BY.
-EPISODE_GRAIN_VIEWS = ("trajectories",)
+LANDING_VIEWS = ("steps", "step_intervals", "episodes", "findings")
+# The dataset constants (a table the materialiser fills) and the views that read them.
+CONSTANT_VIEWS = ("stats_check",)
 # Views over the shipped registry, the same for every dataset.
 REGISTRY_VIEWS = ("references", "claims")
 # Views over the materialised tables, created once they exist.
@@ -62,12 +61,13 @@ def registry_context(folder: Path) -> dict:
 
 
 def signature(macros: dict[str, Macro]) -> str:
-    """Changes whenever a view template or a macro body changes: the database must be rebuilt."""
+    """Changes whenever a view template or a metric's definition changes: the database must be
+    rebuilt (and the materialiser then recomputes what the change touched)."""
     h = hashlib.sha256()
     for path in sorted(data_dir("sql").rglob("*.sql")):
         h.update(path.read_bytes())
     for m in macros.values():
-        h.update(f"{m.name}:{m.version}:{m.body}".encode())
+        h.update(f"{m.name}:{m.key}".encode())
     return h.hexdigest()[:16]
 
 
@@ -83,6 +83,10 @@ def macro_rows(macros: dict[str, Macro]) -> pa.Table:
         "description": [m.description for m in ms],
         "citation": [m.citation for m in ms],
         "negligible": pa.array([m.negligible for m in ms], pa.float64()),
+        "relative": [m.relative for m in ms],
+        "language": ["python" if m.kernel else "sql" for m in ms],
+        "definition": [f"{m.path.parent.name}/{m.path.name}" for m in ms],
+        "code_hash": [m.code_hash for m in ms],
     })
 
 
@@ -92,16 +96,39 @@ def define_landing(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, mac
     for view in LANDING_VIEWS:
         con.execute(render(view, **context))
     for macro in macros.values():
-        con.execute(macro.body)
+        if macro.kernel is None:  # a SQL macro; a Python metric runs on the frames, not in SQL
+            con.execute(macro.body)
     con.register("macro_rows", macro_rows(macros))
     con.execute(render("metrics_catalog"))
     con.unregister("macro_rows")
+
+
+def define_constants(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, constants: dict) -> None:
+    """The dataset_constants table (one row: rate, grippers, jerk sigma, every action and state
+    dimension's range, mean and std, from the materialiser) and the views that read it."""
+    vector = pa.list_(pa.float64())
+    row = pa.table({
+        "fps": pa.array([constants["fps"]], pa.float64()),
+        "gripper_dims": pa.array([constants["gripper_dims"]], pa.list_(pa.int32())),
+        "jerk_sigma": pa.array([constants["jerk_sigma"]], pa.float64()),
+        **{f"{role}_{k}": pa.array([constants[f"{role}_{k}"]], vector)
+           for k in ("low", "high") for role in ("action", "state")},
+        **{f"{role}_{k}": pa.array([constants[f"{role}_{k}"]], vector)
+           for role in ("action", "state") for k in ("mean", "std")},
+    })
+    con.register("constants_row", row)
+    con.execute("CREATE OR REPLACE TABLE dataset_constants AS SELECT * FROM constants_row")
+    con.unregister("constants_row")
+    context = view_context(folder, info)
+    for view in CONSTANT_VIEWS:
+        con.execute(render(view, **context))
 
 
 def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict,
                         macros: dict[str, Macro]) -> None:
     context = view_context(folder, info)
     context["features"] = [m.name for m in macros.values() if m.table == "episode_features"]
+    context["hidden"] = kernels.MOMENT_COLUMNS
     context["metrics"] = list(macros)  # views that read a metric's column only where it is loaded
     for view in METRIC_VIEWS:
         con.execute(render(view, **context))
@@ -127,8 +154,6 @@ def publish(con: duckdb.DuckDBPyConnection, tmp: Path, folder: Path) -> None:
 
 
 def prepare(con: duckdb.DuckDBPyConnection) -> duckdb.DuckDBPyConnection:
-    """Register the numpy metric functions the macros call (they live in Python, not the file)."""
-    udfs.register(con)
     con.execute("SET enable_progress_bar = false")  # the CLI shows its own progress, on a TTY only
     return con
 

@@ -1,6 +1,12 @@
-"""The metric registry: built by scanning macros/, one file per metric, header then body.
+"""The metric registry: built by scanning macros/, one file per metric.
 
-A header is a block of ``-- key: value`` lines. ``needs: view(col, ...)`` names the per-frame
+A metric is ``macros/<analyzer>/<name>.sql`` (a DuckDB macro, header then body) or, where SQL
+cannot express it well, ``macros/<analyzer>/<name>.py`` (a function carrying its header in the
+``@metric`` decorator of calibra.metrics.define, run by the engine on flat frames). Each gets a
+``code_hash`` over its body, or over its Python source and the calibra modules that source uses:
+the materialiser keys every column on it, so an edited definition is never served stale.
+
+A SQL header is a block of ``-- key: value`` lines. ``needs: view(col, ...)`` names the per-frame
 view the macro aggregates and the columns passed to it, so the call is ``name(col, ...)`` grouped
 by episode. ``negligible`` (optional) is the smallest difference from the dataset median that
 means something, so float rounding is never an outlier. ``relative: dataset`` marks a metric that
@@ -10,12 +16,19 @@ instead of the scalar episode_metrics view (both read episode_metrics.parquet). 
 with a higher version sits beside the old one; the highest version of each name is loaded.
 """
 
+import hashlib
+import importlib.util
+import inspect
 import os
 import re
+import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 from calibra.errors import CalibraError
+from calibra.metrics.define import ATTRIBUTE, MetricSpec
 from calibra.resources import data_dir
 
 MACROS_ENV = "CALIBRA_MACROS"  # a macros/ folder to use instead of the shipped one
@@ -41,10 +54,27 @@ class Macro:
     body: str
     relative: bool = False  # uses dataset-wide constants: recomputed whenever the dataset changes
     table: str = "episode_metrics"  # the view that shows it; episode_features for vector features
+    code_hash: str = ""  # of the SQL body, or of the Python source and the calibra code it uses
+    kernel: Callable | None = None  # the Python definition (view "frames"); None for a SQL macro
 
     @property
     def call(self) -> str:
         return f"{self.name}({', '.join(self.args)})"
+
+    @property
+    def key(self) -> str:
+        """What a materialised column is valid for: the version and the code that computed it."""
+        return f"{self.version}:{self.code_hash}"
+
+
+PYTHON_VIEW = "frames"  # Python metrics read the frames of whole episodes, flat
+
+
+def _digest(*parts: str) -> str:
+    h = hashlib.sha256()
+    for part in parts:
+        h.update(part.encode())
+    return h.hexdigest()[:16]
 
 
 def parse(path: Path) -> Macro:
@@ -78,8 +108,77 @@ def parse(path: Path) -> Macro:
         negligible=float(header.get("negligible", 0)),
         relative=header.get("relative", "").strip() == "dataset",
         table=header.get("table", "episode_metrics"),
-        path=path, body="\n".join(body_lines).strip(),
+        path=path, body="\n".join(body_lines).strip(), code_hash=_digest("\n".join(body_lines).strip()),
     )
+
+
+def _calibra_sources(module: ModuleType) -> list[str]:
+    """Source files of the calibra modules ``module`` uses, transitively (itself first)."""
+    seen: dict[str, None] = {}
+    pending = [module]
+    while pending:
+        current = pending.pop()
+        path = getattr(current, "__file__", None)
+        if not path or path in seen:
+            continue
+        seen[path] = None
+        for value in vars(current).values():
+            used = value if isinstance(value, ModuleType) else sys.modules.get(getattr(value, "__module__", "") or "")
+            name = getattr(used, "__name__", "")
+            if used is not None and (name.startswith("calibra.") or name.startswith(_MODULE_PREFIX)):
+                pending.append(used)
+    return list(seen)
+
+
+_MODULE_PREFIX = "calibra_macros."
+
+
+def _load_module(path: Path) -> ModuleType:
+    # Named after the path and the content: an edited file is a new module, never the cached one.
+    name = f"{_MODULE_PREFIX}{path.parent.name}.{path.stem}_{_digest(str(path.resolve()), path.read_text())}"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as e:
+        del sys.modules[name]
+        raise CalibraError(f"{path}: the metric's Python does not load ({type(e).__name__}: {e})") from e
+    return module
+
+
+def parse_python(path: Path) -> list[Macro]:
+    """The ``@metric`` functions of one Python file, as registry entries."""
+    module = _load_module(path)
+    found = []
+    for function in vars(module).values():
+        spec: MetricSpec | None = getattr(function, ATTRIBUTE, None)
+        if spec is None or getattr(function, "__module__", None) != module.__name__:
+            continue
+        if spec.analyzer not in ANALYZERS or path.parent.name != spec.analyzer:
+            raise CalibraError(f"{path}: analyzer '{spec.analyzer}' must be one of {ANALYZERS} and match the folder")
+        if spec.table not in ("episode_metrics", "episode_features"):
+            raise CalibraError(f"{path}: table must be episode_metrics or episode_features")
+        sources = [Path(p).read_text() for p in _calibra_sources(module)]
+        found.append(Macro(
+            name=spec.name, version=spec.version, analyzer=spec.analyzer, unit=spec.unit, better=spec.better,
+            view=PYTHON_VIEW, args=spec.needs, description=spec.description, citation=spec.citation,
+            negligible=float(spec.negligible), path=path, body=inspect.getsource(function),
+            relative=spec.relative, table=spec.table, code_hash=_digest(*sources), kernel=function,
+        ))
+    return found
+
+
+def module_of(macro: Macro) -> ModuleType | None:
+    """The Python module a metric is defined in (None for a SQL macro)."""
+    return sys.modules.get(macro.kernel.__module__) if macro.kernel else None
+
+
+def shipped() -> Path:
+    """The macros/ folder that ships with calibra."""
+    return data_dir("macros")
 
 
 def scan(root: Path | None = None) -> dict[str, Macro]:
@@ -87,10 +186,10 @@ def scan(root: Path | None = None) -> dict[str, Macro]:
     else the shipped macros/)."""
     root = Path(root or os.environ.get(MACROS_ENV) or data_dir("macros"))
     latest: dict[str, Macro] = {}
-    for path in sorted(root.glob("*/*.sql")):
-        macro = parse(path)
-        if macro.name not in latest or macro.version > latest[macro.name].version:
-            latest[macro.name] = macro
+    for path in sorted([*root.glob("*/*.sql"), *root.glob("*/*.py")]):
+        for macro in [parse(path)] if path.suffix == ".sql" else parse_python(path):
+            if macro.name not in latest or macro.version > latest[macro.name].version:
+                latest[macro.name] = macro
     return dict(sorted(latest.items(), key=lambda kv: (ANALYZERS.index(kv[1].analyzer), kv[0])))
 
 

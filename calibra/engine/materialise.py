@@ -1,15 +1,24 @@
-"""Materialise ``episode_metrics.parquet`` incrementally, one DuckDB pass per input view.
+"""Materialise ``episode_metrics.parquet`` incrementally.
 
-A column is reused when its macro version is unchanged; an episode's row is reused when the
-files it came from are unchanged (``source_key``). So an unchanged dataset recomputes nothing,
-a version bump recomputes that column for every episode, and a new episode file computes that
-episode only.
+A column is reused while its key (the macro's version and the hash of the code that computes it)
+is unchanged; an episode's row is reused while the files it came from are unchanged
+(``source_key``). So an unchanged dataset recomputes nothing, an edited definition recomputes
+that column for every episode (and says why), and a new episode file computes that episode only.
+
+SQL macros run in one DuckDB pass per view they read (``sql/analyzer_pass.sql``). Python metrics
+run on the frames DuckDB streams flat (``calibra.engine.kernels``): first those that need nothing
+dataset-wide, together with every episode's per-dimension moments; the moments of all episodes
+then give the dataset's ranges (``dataset_constants``); last the ``relative`` metrics, over the
+chunks kept from the first pass where they fit in CACHE_BYTES, else over a second read.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from itertools import groupby
 from pathlib import Path
@@ -20,33 +29,36 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from calibra import __version__
-from calibra.engine import bootstrap, catalog
+from calibra.engine import bootstrap, catalog, kernels
 from calibra.engine import workspace as ws
-from calibra.engine.macros import Macro
+from calibra.engine.macros import PYTHON_VIEW, Macro
+from calibra.metrics.frames import DEFAULT_JERK_SIGMA, Constants, Options
 
 if TYPE_CHECKING:
     import polars as pl
 
 STATE_KEY = "calibra.materialisation"
-# Frames per pass over a per-episode view (trajectories): bounds the memory of its list aggregates.
-BATCH_FRAMES = 262144
 SOURCE_KEY = "_source_key"
+# Decoded chunks kept between the two Python passes, so a cold audit reads the frames once.
+CACHE_BYTES = 192 * 2**20
+# Threads computing Python metrics, one per core (at most four: beyond, DuckDB's reading is the limit).
+WORKERS = max(1, min(4, os.cpu_count() or 1))
 
 
 @dataclass
 class Materialisation:
-    """What a run computed and what it reused, for reports to say."""
+    """What a run computed and what it reused, and why, for reports to say."""
 
     reused_columns: list[str] = field(default_factory=list)
     recomputed_columns: list[str] = field(default_factory=list)
+    reasons: dict[str, str] = field(default_factory=dict)  # recomputed column -> why
     computed_episodes: int = 0
     reused_episodes: int = 0
     dropped_episodes: int = 0
     passes: int = 0
 
     def as_dict(self) -> dict:
-        return self.__dict__.copy()
+        return {**self.__dict__, "reasons": dict(self.reasons)}
 
 
 def _previous(path: Path):
@@ -54,54 +66,150 @@ def _previous(path: Path):
 
     if not path.exists():
         return None, {}
-    return pl.read_parquet(path), ws.read_parquet_metadata(path, STATE_KEY) or {}
+    try:
+        return pl.read_parquet(path), ws.read_parquet_metadata(path, STATE_KEY) or {}
+    except Exception:  # a damaged table is rebuilt, never fatal
+        return None, {}
 
 
-def _ranges(frames: pl.DataFrame, episodes: list[int] | None, budget: int) -> list[tuple[int, int]]:
-    """Contiguous (first, last) episode ranges of about ``budget`` frames each."""
-    import polars as pl  # imported on use: the warm path never materialises
+def _run_sql_pass(con, view: str, metrics: list[Macro], episodes: list[int] | None) -> pl.DataFrame:
+    import polars as pl
 
-    if episodes is not None:
-        frames = frames.filter(pl.col("episode_index").is_in(episodes))
-    ids, counts = frames["episode_index"].to_list(), frames["n_frames"].to_list()
-    ranges, start, total = [], None, 0
-    for ep, n in zip(ids, counts, strict=True):
-        if start is None:
-            start = ep
-        total += n
-        if total >= budget:
-            ranges.append((start, ep))
-            start, total = None, 0
-    if start is not None:
-        ranges.append((start, ids[-1]))
-    return ranges
-
-
-def _run_pass(con, view: str, metrics: list[Macro], episodes: list[int] | None,
-              frames: pl.DataFrame) -> pl.DataFrame:
-    import polars as pl  # imported on use: the warm path never materialises
-
-    per_episode = view in catalog.EPISODE_GRAIN_VIEWS
-    sql = catalog.render("analyzer_pass", view=view, metrics=metrics, filtered=episodes is not None,
-                         grouped=not per_episode, ranged=per_episode)
-    params = {"episodes": episodes} if episodes is not None else {}
-    if not per_episode:
-        return pl.from_arrow(con.sql(sql, params=params).to_arrow_table())
-    parts = [pl.from_arrow(con.sql(sql, params={**params, "first": a, "last": b}).to_arrow_table())
-             for a, b in _ranges(frames, episodes, BATCH_FRAMES)]
-    return pl.concat(parts, how="vertical_relaxed") if parts else pl.from_arrow(
-        con.sql(sql, params={**params, "first": 0, "last": -1}).to_arrow_table())
+    sql = catalog.render("analyzer_pass", view=view, metrics=metrics, filtered=episodes is not None)
+    return pl.from_arrow(con.sql(sql, params={"episodes": episodes} if episodes is not None else {}).to_arrow_table())
 
 
 def _key(data) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def options_of(info: dict) -> Options:
+    return Options(fps=float(info["fps"] or 0), gripper_dims=tuple(int(d) for d in info.get("gripper_dims") or []),
+                   jerk_sigma=float(info["options"].get("sigma_limit") or DEFAULT_JERK_SIGMA))
+
+
+def _table_type(m: Macro) -> pa.DataType:
+    return pa.list_(pa.float64()) if m.table == "episode_features" else pa.float64()
+
+
+def _python_frame(ids: list[int], columns: dict[str, list], metrics: list[Macro],
+                  moments: bool = False) -> pl.DataFrame:
+    """Per-episode results as a table with a column for every metric (and the moments)."""
+    import polars as pl
+
+    types = {m.name: _table_type(m) for m in metrics}
+    if moments:
+        types.update({name: pa.list_(pa.float64()) for name in kernels.MOMENT_COLUMNS})
+    arrays = {"episode_index": pa.array(ids, pa.int64())}
+    for name, kind in types.items():
+        arrays[name] = pa.array(columns.get(name, [None] * len(ids)), kind)
+    return pl.from_arrow(pa.table(arrays))
+
+
+class PythonPass:
+    """The Python metrics over some episodes: one read of the frames, chunk by chunk."""
+
+    def __init__(self, con, roles: tuple[str, ...], options: Options):
+        self.con, self.roles, self.options = con, roles, options
+        self.kept: list[kernels.Chunk] | None = []
+        self._size = 0
+
+    def chunks(self, episodes: list[int] | None):
+        try:
+            yield from self._read(episodes, ordered=False)
+        except kernels.Unordered:
+            self.kept, self._size = [], 0
+            yield None  # tells the caller to drop what it gathered
+            yield from self._read(episodes, ordered=True)
+
+    def _read(self, episodes, ordered):
+        for chunk in kernels.read_chunks(self.con, self.roles, episodes, ordered=ordered):
+            if self.kept is not None:
+                self._size += chunk.nbytes
+                if self._size <= CACHE_BYTES:
+                    self.kept.append(chunk)
+                else:
+                    self.kept = None  # too large to keep: the relative pass reads again
+            yield chunk
+
+    def run(self, episodes: list[int] | None, everyone: list[Macro], dirty_only: list[Macro],
+            dirty: set[int], constants: Constants, with_moments: bool,
+            chunks=None) -> tuple[list[int], dict[str, list]]:
+        """``everyone`` on every episode read, ``dirty_only`` (and the moments) on ``dirty`` ones.
+
+        Chunks are computed on a few threads while DuckDB reads the next ones: numpy releases the
+        GIL in its array loops, so the cores share the work; at most two chunks per thread are
+        in flight, which bounds the memory.
+        """
+        ids, columns = [], {}
+        in_flight: deque = deque()
+
+        def collect(future_and_chunk):
+            future, chunk = future_and_chunk
+            ids.extend(chunk.ids.tolist())
+            for name, values in future.result().items():
+                columns.setdefault(name, []).extend(values)
+
+        with ThreadPoolExecutor(max_workers=WORKERS) as pool:
+            for chunk in self.chunks(episodes) if chunks is None else chunks:
+                if chunk is None:  # the frames came unordered: what was gathered is void
+                    for future, _ in in_flight:
+                        future.cancel()
+                    in_flight.clear()
+                    ids, columns = [], {}
+                    continue
+                in_flight.append((pool.submit(self.compute, chunk, everyone, dirty_only, dirty, constants,
+                                              with_moments), chunk))
+                while len(in_flight) > 2 * WORKERS:
+                    collect(in_flight.popleft())
+            while in_flight:
+                collect(in_flight.popleft())
+        return ids, columns
+
+    def compute(self, chunk, everyone, dirty_only, dirty, constants, with_moments) -> dict[str, list]:
+        out = kernels.run_metrics(chunk, everyone, self.options, constants) if everyone else {}
+        if dirty_only or with_moments:
+            only = np.isin(chunk.ids, list(dirty))
+            if dirty_only:
+                out.update(kernels.run_metrics(chunk, dirty_only, self.options, constants, only))
+            if with_moments:
+                for name, values in kernels.moments(chunk).items():
+                    out[name] = [v if o else None for v, o in zip(values, only, strict=True)]
+        return out
+
+
+def constants_from_moments(table: pl.DataFrame) -> dict:
+    """The dataset's per-dimension range, mean and population std, combined from every
+    episode's moments (Chan et al.: exact, and independent of the order of the episodes)."""
+    out = {}
+    for role in kernels.ROLES:
+        cols = {m: table[kernels.moment_column(role, m)].to_list() for m in kernels.MOMENTS}
+        rows = [i for i, c in enumerate(cols["count"]) if c is not None]
+        width = max((len(cols["count"][i]) for i in rows), default=0)
+        rows = [i for i in rows if len(cols["count"][i]) == width]
+        if not rows or width == 0:
+            out.update({f"{role}_{k}": None for k in ("low", "high", "mean", "std")})
+            continue
+        count, low, high, mean, m2 = (np.array([cols[m][i] for i in rows], dtype=np.float64) for m in kernels.MOMENTS)
+        total = count.sum(axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            weighted = np.where(count > 0, mean, 0.0)
+            grand = (count * weighted).sum(axis=0) / total
+            spread = np.where(count > 0, m2 + count * (weighted - grand) ** 2, 0.0).sum(axis=0)
+            std = np.sqrt(spread / total)
+        finite = total > 0
+        out[f"{role}_low"] = np.where(finite, low.min(axis=0), np.nan).tolist()
+        out[f"{role}_high"] = np.where(finite, high.max(axis=0), np.nan).tolist()
+        out[f"{role}_mean"] = grand.tolist()
+        out[f"{role}_std"] = std.tolist()
+    return out
+
+
 def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, Macro], info: dict,
-                on_step=None) -> Materialisation:
+                on_step=None) -> tuple[Materialisation, dict]:
     """Bring ``episode_metrics.parquet`` up to date, then ``dataset_metrics.parquet``. The file
-    holds every macro's column, scalars and vector features alike, so each view is scanned once;
-    the episode_metrics and episode_features views show the two kinds apart.
+    holds every macro's column, scalars and vector features alike; the episode_metrics and
+    episode_features views show the two kinds apart.
 
     Args:
         con: a catalog connection with the landing views defined.
@@ -109,6 +217,9 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
         macros: the registry (name -> Macro).
         info: dataset.json; a change of columns, options or fps makes every value stale.
         on_step: called with a description of each pass.
+
+    Returns:
+        What was computed and reused, and the dataset constants (ranges, means, stds, options).
     """
     import polars as pl  # imported on use: the warm path never materialises
 
@@ -116,26 +227,25 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
     episodes = pl.from_arrow(pq.read_table(folder / ws.EPISODES_PARQUET,
                                            columns=["episode_index", "source_key", "n_frames"]))
     current = episodes.select("episode_index", pl.col("source_key").alias(SOURCE_KEY))
-    frames = episodes.select("episode_index", "n_frames").sort("episode_index")
-    # What every value depends on besides the episode's own files (which source_key covers).
-    # The calibra version stands for the numpy definitions the trajectory macros call.
-    context = _key([info["steps"]["columns"], info["options"], info["fps"], info.get("gripper_dims"), __version__])
-    constants = _key(con.sql(catalog.render("relative_constants")).fetchall())
+    # What every value depends on besides the episode's own files (which source_key covers) and
+    # its macro's own code (which each column's key covers): the engine code that feeds them.
+    context = _key([info["steps"]["columns"], info["options"], info["fps"], info.get("gripper_dims"),
+                    kernels.ENGINE_HASH])
     path = folder / ws.EPISODE_METRICS_PARQUET
-    result, changed = _materialise_table(con, path, macros, current, frames, context, constants, report, on_step)
+    result, constants, changed = _materialise_table(con, path, macros, current, context, info, report, on_step)
     if changed or not (folder / ws.DATASET_METRICS_PARQUET).exists():
         write_dataset_metrics(folder, result, {n: m for n, m in macros.items() if m.table == "episode_metrics"})
-    return report
+    return report, constants
 
 
-def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.DataFrame, frames: pl.DataFrame,
-                       context: str, constants: str, report: Materialisation, on_step) -> tuple[pl.DataFrame, bool]:
-    import polars as pl  # imported on use: the warm path never materialises
+def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.DataFrame, context: str,
+                       info: dict, report: Materialisation, on_step):
+    import polars as pl
 
     previous, state = _previous(path)
-    if previous is not None and state.get("context") != context:
-        previous, state = None, {}  # other columns or options: nothing previous applies
-    versions = state.get("versions", {})
+    if previous is not None and (state.get("context") != context or "keys" not in state):
+        previous, state = None, {}  # other columns, options or engine code: nothing previous applies
+    keys = state.get("keys", {})
 
     if previous is not None:
         unchanged = current.join(previous.select("episode_index", SOURCE_KEY), on=["episode_index", SOURCE_KEY])
@@ -143,47 +253,127 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
         dropped = previous.height - previous.join(current, on="episode_index").height
     else:
         kept_ids, dropped = set(), 0
-    dirty = sorted(set(current["episode_index"].to_list()) - kept_ids)
+    all_ids = current["episode_index"].to_list()
+    dirty = sorted(set(all_ids) - kept_ids)
     report.reused_episodes, report.computed_episodes, report.dropped_episodes = len(kept_ids), len(dirty), dropped
-    dataset_changed = bool(dirty or dropped) or state.get("constants") != constants
+    old = previous.filter(pl.col("episode_index").is_in(list(kept_ids))) if previous is not None else None
 
-    def is_stale(m: Macro) -> bool:
-        return (previous is None or versions.get(m.name) != m.version or m.name not in previous.columns
-                or (m.relative and dataset_changed))
+    def why_stale(m: Macro, dataset_changed: bool) -> str | None:
+        if previous is None:
+            return "no earlier table" if not path.exists() else "first run with these options or this engine"
+        if m.name not in previous.columns or m.name not in keys:
+            return "new metric"
+        version, _, code = keys[m.name].partition(":")
+        if int(version) != m.version:
+            return f"version {version} -> {m.version}"
+        if code != m.code_hash:
+            return (f"its definition changed ({m.path.name}: code {code[:8]} -> {m.code_hash[:8]}) "
+                    "without a version bump")
+        if m.relative and dataset_changed:
+            return "the dataset's ranges changed"
+        return None
 
-    result = current
-    recomputed = []
-    # One pass per input view: every analyzer's metrics over the same frames share one scan.
-    key = lambda m: m.view  # noqa: E731
-    for view, group in groupby(sorted(macros.values(), key=key), key=key):
-        group = list(group)
-        stale = [m for m in group if is_stale(m)]
-        fresh = [m for m in group if m not in stale]
-        recomputed += [m.name for m in stale]
+    parts: dict[str, pl.DataFrame] = {}  # column -> (episode_index, column) for every episode
+
+    def split(group: list[Macro], dataset_changed: bool):
+        stale, fresh = [], []
+        for m in group:
+            reason = why_stale(m, dataset_changed)
+            (stale if reason else fresh).append(m)
+            if reason:
+                report.reasons[m.name] = reason
         report.recomputed_columns += [m.name for m in stale]
         report.reused_columns += [m.name for m in fresh]
+        return stale, fresh
+
+    def keep_old(names: list[str]) -> pl.DataFrame | None:
+        return old.select("episode_index", *names) if old is not None and names else None
+
+    def merge(new: pl.DataFrame | None, names: list[str], reuse: list[str]) -> None:
+        """Columns ``names`` computed for every episode in ``new``; ``reuse`` old rows + new rows."""
+        for name in names:
+            parts[name] = new.select("episode_index", name)
+        if reuse:
+            frame = keep_old(reuse)
+            if new is not None and new.height:
+                fresh_rows = new.filter(pl.col("episode_index").is_in(dirty)).select("episode_index", *reuse)
+                frame = pl.concat([frame, fresh_rows.cast(frame.schema)], how="vertical_relaxed") \
+                    if frame is not None else fresh_rows
+            for name in reuse:
+                parts[name] = frame.select("episode_index", name)
+
+    # SQL macros: one DuckDB pass per view.
+    sql = [m for m in macros.values() if m.view != PYTHON_VIEW]
+    view_of = lambda m: m.view  # noqa: E731
+    for view, group in groupby(sorted(sql, key=view_of), key=view_of):
+        stale, fresh = split(list(group), bool(dirty or dropped))
         if stale:
             if on_step:
                 on_step(f"{view}: computing {', '.join(m.name for m in stale)} for every episode")
-            result = result.join(_run_pass(con, view, stale, None, frames), on="episode_index", how="left")
+            merge(_run_sql_pass(con, view, stale, None), [m.name for m in stale], [])
             report.passes += 1
         if fresh:
-            old = previous.filter(pl.col("episode_index").is_in(list(kept_ids))).select(
-                "episode_index", *[m.name for m in fresh])
+            new = None
             if dirty:
                 if on_step:
                     on_step(f"{view}: computing {len(dirty)} new or changed episodes")
-                new = _run_pass(con, view, fresh, dirty, frames)
-                old = pl.concat([old, new.cast(old.schema)], how="vertical_relaxed")
+                new = _run_sql_pass(con, view, fresh, dirty)
                 report.passes += 1
-            result = result.join(old, on="episode_index", how="left")
+            merge(new, [], [m.name for m in fresh])
 
-    changed = bool(recomputed or dirty or dropped or previous is None)
+    # Python metrics: first what needs nothing dataset-wide, with the moments; then the rest.
+    python = [m for m in macros.values() if m.view == PYTHON_VIEW]
+    options = options_of(info)
+    runner = PythonPass(con, kernels.ROLES, options)  # both roles always: the moments need them
+    absolute = [m for m in python if not m.relative]
+    stale, fresh = split(absolute, False)
+    read_all = bool(stale) or previous is None
+    if stale or dirty:
+        if on_step:
+            on_step(f"frames: computing {', '.join(m.name for m in stale) or f'{len(dirty)} new or changed episodes'}")
+        ids, columns = runner.run(None if read_all else dirty, stale, fresh, set(dirty), Constants(), True)
+        new = _python_frame(ids, columns, python, moments=True)
+        report.passes += 1
+        merge(new, [m.name for m in stale], [m.name for m in fresh] + kernels.MOMENT_COLUMNS)
+    else:
+        runner.kept = None
+        merge(None, [], [m.name for m in fresh] + kernels.MOMENT_COLUMNS)
+
+    table = current
+    for name in kernels.MOMENT_COLUMNS:
+        table = table.join(parts[name], on="episode_index", how="left")
+    dataset = {**constants_from_moments(table), "fps": options.fps,
+               "gripper_dims": [d + 1 for d in options.gripper_dims], "jerk_sigma": options.jerk_sigma}
+    ranges_key = _key([dataset[k] for k in ("fps", "gripper_dims", "jerk_sigma", "action_low", "action_high",
+                                            "state_low", "state_high")])
+    dataset_changed = bool(dirty or dropped) or state.get("constants") != ranges_key
+
+    relative = [m for m in python if m.relative]
+    stale_rel, fresh_rel = split(relative, dataset_changed)
+    if stale_rel:
+        if on_step:
+            on_step(f"frames: computing {', '.join(m.name for m in stale_rel)} over the dataset's ranges")
+        k = Constants(*(None if dataset[f"{r}_{e}"] is None else np.asarray(dataset[f"{r}_{e}"])
+                        for r in kernels.ROLES for e in ("low", "high")))
+        if runner.kept is not None and read_all:
+            kept, runner.kept = runner.kept, None
+            ids, columns = runner.run(None, stale_rel, [], set(), k, False, chunks=kept)
+        else:
+            runner.kept = None
+            ids, columns = runner.run(None, stale_rel, [], set(), k, False)
+            report.passes += 1
+        merge(_python_frame(ids, columns, python), [m.name for m in stale_rel], [])
+    else:
+        merge(None, [], [m.name for m in fresh_rel])
+    runner.kept = None
+
+    for m in macros.values():
+        table = table.join(parts[m.name], on="episode_index", how="left")
+    changed = bool(report.recomputed_columns or dirty or dropped or previous is None)
     if changed:
-        ws.write_parquet(path, result.sort("episode_index").to_arrow(), {STATE_KEY: {
-            "versions": {m.name: m.version for m in macros.values()},
-            "context": context, "constants": constants}})
-    return result, changed
+        ws.write_parquet(path, table.sort("episode_index").to_arrow(), {STATE_KEY: {
+            "keys": {m.name: m.key for m in macros.values()}, "context": context, "constants": ranges_key}})
+    return table, dataset, changed
 
 
 def _nullable(values) -> pa.Array:
@@ -192,7 +382,7 @@ def _nullable(values) -> pa.Array:
 
 
 def write_dataset_metrics(folder: Path, metrics: pl.DataFrame, macros: dict[str, Macro]) -> None:
-    import polars as pl  # imported on use: the warm path never materialises
+    import polars as pl
 
     rows = {"metric": [], "mean": [], "ci_low": [], "ci_high": [], "n_episodes": [], "version": []}
     for m in macros.values():

@@ -57,7 +57,8 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     con, tmp = catalog.build_temporary(folder)
     try:
         catalog.define_landing(con, folder, info, registry)
-        report = materialise(con, folder, registry, info, on_step)
+        report, constants = materialise(con, folder, registry, info, on_step)
+        catalog.define_constants(con, folder, info, constants)
         pairs.write_pairs(folder)
         catalog.define_metric_views(con, folder, info, registry)
         catalog.publish(con, tmp, folder)

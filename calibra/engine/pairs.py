@@ -8,7 +8,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from calibra.engine import workspace as ws
-from calibra.metrics.coverage import near_duplicate_pairs, nearest_neighbour_distances
+from calibra.metrics.neighbours import near_duplicate_pairs, nearest_neighbour_distances
 
 # Two episodes whose signatures differ by less than this RMS, in units of each element's standard
 # deviation over the dataset, are near-duplicates: a replayed or copied demonstration, not a new one.

@@ -1,45 +1,47 @@
-"""Calibra's metric definitions as plain numpy functions on (T, D) arrays, for users without a
-pipeline. The SQL macros in macros/ call exactly these (registered as DuckDB functions), so a
-number from ``calibra audit`` and one from here agree.
+"""Calibra's metric definitions for notebooks and scripts: the same definitions the audit runs.
 
-    from calibra.metrics import compute_ldlj, velocity
+Every metric is one file in macros/ (SQL, or Python with the ``@metric`` decorator); nothing
+here copies one. ``compute`` runs any metric on one episode's arrays through its own definition
+(a SQL macro on a one-episode DuckDB table, a Python metric on a one-episode Frames), and the
+``compute_*`` helpers a Python metric's file defines are found by scanning and exposed here:
+
+    from calibra.metrics import compute, compute_ldlj, velocity
+    compute("jitter_cv", timestamps=t)
     v, t = velocity(actions, timestamps)
     compute_ldlj(v, timestamps=t)
 """
 
-from calibra.metrics.coverage import compute_action_entropy, compute_pca_top2_variance, compute_state_entropy
-from calibra.metrics.integrity import (
-    compute_clipping_fraction,
-    compute_dim_static_fraction,
-    compute_frozen_state_fraction,
-    compute_nan_count,
-    compute_stuck_joint_fraction,
-    compute_zero_variance_dims,
-)
 from calibra.metrics.kinematics import speed, velocity
-from calibra.metrics.smoothness import (
-    compute_action_state_divergence,
-    compute_contact_density,
-    compute_jerk_spike_rate,
-    compute_ldlj,
-    compute_sparc,
-    compute_velocity_discontinuity_rate,
-)
-from calibra.metrics.task_structure import compute_grasp_events
-from calibra.metrics.temporal import (
-    compute_action_obs_lag,
-    compute_dropout_rate,
-    compute_implied_dropout_rate,
-    compute_jitter_cv,
-    compute_static_fraction,
-)
+from calibra.metrics.single import compute
 
-__all__ = [
-    "compute_action_entropy", "compute_action_obs_lag", "compute_action_state_divergence",
-    "compute_clipping_fraction", "compute_contact_density", "compute_dim_static_fraction", "compute_dropout_rate",
-    "compute_frozen_state_fraction",
-    "compute_grasp_events", "compute_implied_dropout_rate", "compute_jerk_spike_rate", "compute_jitter_cv",
-    "compute_ldlj", "compute_nan_count", "compute_pca_top2_variance", "compute_sparc",
-    "compute_state_entropy", "compute_static_fraction", "compute_stuck_joint_fraction",
-    "compute_velocity_discontinuity_rate", "compute_zero_variance_dims", "speed", "velocity",
-]
+__all__ = ["compute", "speed", "velocity"]  # and every compute_* of public_names(), found on use
+
+
+def _helpers() -> dict:
+    """Every public ``compute_*`` function of the shipped Python metrics, by name."""
+    from calibra.engine import macros
+
+    found = {}
+    for m in macros.scan(macros.shipped()).values():
+        module = macros.module_of(m)
+        for name, value in (vars(module) if module else {}).items():
+            if name.startswith("compute_") and callable(value):
+                found[name] = value
+    return found
+
+
+def __getattr__(name: str):
+    if name.startswith("compute_"):
+        helpers = _helpers()
+        if name in helpers:
+            return helpers[name]
+    raise AttributeError(f"module 'calibra.metrics' has no attribute '{name}'")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_helpers()])
+
+
+def public_names() -> list[str]:
+    """What this module offers: compute, velocity, speed and every metric's compute_* helper."""
+    return sorted(["compute", "speed", "velocity", *_helpers()])

@@ -6,8 +6,11 @@ frames (no Python loop per episode); the public ``compute_*`` functions are the 
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+
+MAD_TO_SIGMA = 1.4826  # MAD of a normal distribution times this is its standard deviation
 
 
 @dataclass
@@ -37,6 +40,18 @@ class Batch:
 
     def with_x(self, x: np.ndarray) -> "Batch":
         return Batch(self.t, x, self.seg, self.n)
+
+    @cached_property
+    def derivative(self) -> "Batch":
+        """d x / d t by first differences over the measured intervals, at the interval midpoints
+        (computed once, however many metrics ask)."""
+        d, td, sd = derivative(self.x, self.t, self.seg)
+        return Batch(td, d, sd, self.n)
+
+    @cached_property
+    def steps(self) -> tuple[np.ndarray, np.ndarray]:
+        """Differences of consecutive rows within each episode, and the episode of each."""
+        return diff(self.x, self.seg)
 
 
 def rows(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -141,3 +156,20 @@ def derivative(x: np.ndarray, t: np.ndarray, seg: np.ndarray):
 def first_in_episode(seg: np.ndarray) -> np.ndarray:
     """True on each episode's first row."""
     return np.r_[True, seg[1:] != seg[:-1]] if seg.size else np.zeros(0, dtype=bool)
+
+
+def gram(x: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
+    """Each episode's x^T x, (n, D, D): one batched product over episodes padded to a common
+    length when that wastes little, else one product per episode."""
+    c = counts(seg, n)
+    longest, width = int(c.max(initial=0)), x.shape[1]
+    if n * longest <= 2 * x.shape[0]:
+        starts = np.r_[0, np.cumsum(c)[:-1]]
+        block = np.zeros((n, longest, width))
+        block[seg, np.arange(x.shape[0]) - starts[seg]] = x
+        return np.matmul(block.transpose(0, 2, 1), block)
+    bounds = np.r_[0, np.cumsum(c)]
+    out = np.zeros((n, width, width))
+    for i in np.flatnonzero(c):
+        out[i] = x[bounds[i]: bounds[i + 1]].T @ x[bounds[i]: bounds[i + 1]]
+    return out

@@ -15,5 +15,5 @@ def test_metrics_doc_is_generated_from_the_macro_headers():
 def test_every_metric_module_function_is_documented():
     from calibra import metrics
 
-    for name in metrics.__all__:
+    for name in metrics.public_names():
         assert (getattr(metrics, name).__doc__ or "").strip(), f"calibra.metrics.{name} has no docstring"

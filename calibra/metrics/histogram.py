@@ -1,0 +1,32 @@
+"""Histogram entropy per dimension over a fixed range, shared by the action and state entropies."""
+
+import numpy as np
+
+from calibra.metrics import segments as sg
+from calibra.metrics.segments import Batch
+
+BINS = 32
+
+
+def entropy_batch(b: Batch, low, high, bins: int = BINS) -> np.ndarray:
+    """Per episode: mean over dimensions of the Shannon entropy (bits) of a ``bins``-bin histogram
+    over [low, high] of that dimension. One bincount over (episode, dimension, bin) for all."""
+    x, seg, n = b.x, b.seg, b.n
+    dims = x.shape[1]
+    low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
+    span = np.where(high > low, high - low, 1.0)
+    with np.errstate(invalid="ignore"):
+        index = np.floor((x - low) / span * bins)
+        inside = np.isfinite(x) & (x >= low) & (x <= high)
+    index = np.clip(np.nan_to_num(index), 0, bins - 1).astype(np.int64)  # the top edge joins the last bin
+    key = (seg[:, None] * dims + np.arange(dims)) * bins + index
+    hist = np.bincount(key[inside], minlength=n * dims * bins).reshape(n, dims, bins).astype(np.float64)
+    totals = hist.sum(axis=2, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = hist / totals
+        bits = -np.sum(np.where(p > 0, p * np.log2(np.where(p > 0, p, 1.0)), 0.0), axis=2)
+    bits[:, ~(high > low)] = 0.0  # a dimension without range has no entropy
+    bits[totals[:, :, 0] == 0] = 0.0
+    out = bits.mean(axis=1) if dims else np.full(n, np.nan)
+    out[sg.counts(seg, n) == 0] = np.nan
+    return out

@@ -1,0 +1,82 @@
+"""Distances between episodes in the standardised space of the ``action_signature`` feature:
+near-duplicate pairs and each episode's nearest neighbour (the engine's pairs step)."""
+
+import numpy as np
+
+SIGNATURE_POINTS = 32  # instants per episode in action_signature
+
+
+def standardise_signatures(signatures, points: int = SIGNATURE_POINTS) -> np.ndarray:
+    """Signatures (N, points * D) with each action dimension centred and scaled by its standard
+    deviation over all episodes and instants. Per dimension, not per element: an element where
+    every episode agrees (a gripper at rest at t=0) would otherwise blow noise up to a difference."""
+    z = np.asarray(signatures, dtype=np.float64)
+    n, width = z.shape
+    cube = z.reshape(n, points, width // points) if width else z.reshape(n, 0, 0)
+    finite = np.all(np.isfinite(z), axis=1)
+    if finite.sum() == 0:
+        return z
+    mean = cube[finite].mean(axis=(0, 1))
+    std = cube[finite].std(axis=(0, 1))
+    return ((cube - mean) / np.where(std > 0, std, 1.0)).reshape(n, width)
+
+
+def _rms_space(signatures, points):
+    z = standardise_signatures(signatures, points)
+    keep = np.flatnonzero(np.all(np.isfinite(z), axis=1))
+    return z[keep], keep, np.sqrt(max(z.shape[1], 1))  # RMS distance = Euclidean / sqrt(columns)
+
+
+def near_duplicate_pairs(signatures: np.ndarray, threshold: float,
+                         points: int = SIGNATURE_POINTS) -> list[tuple[int, int, float]]:
+    """Pairs (i, j, distance), i < j, of episodes whose standardised signatures differ by less
+    than ``threshold`` RMS.
+
+    Candidates come from a k-d tree on at most 16 principal components (projected distances never
+    exceed true ones, so no pair is missed), then each is checked on the full vectors.
+    """
+    from scipy.spatial import cKDTree
+
+    z, index, scale = _rms_space(signatures, points)
+    if z.shape[0] < 2:
+        return []
+    k = min(16, z.shape[0], z.shape[1])
+    _, _, vt = np.linalg.svd(z - z.mean(axis=0), full_matrices=False)
+    projected = z @ vt[:k].T
+    pairs = []
+    for i, j in sorted(cKDTree(projected).query_pairs(threshold * scale)):
+        d = float(np.linalg.norm(z[i] - z[j]) / scale)
+        if d < threshold:
+            pairs.append((int(index[i]), int(index[j]), d))
+    return pairs
+
+
+BRUTE_FORCE_MAX = 20000
+
+
+def nearest_neighbour_distances(signatures: np.ndarray, points: int = SIGNATURE_POINTS) -> np.ndarray:
+    """Each episode's RMS distance to its nearest other episode, in standardised signature space.
+
+    Exact (blocked distance matrices) up to BRUTE_FORCE_MAX episodes; beyond, a k-d tree on the 16
+    leading principal components gives the neighbour, whose full distance is then reported.
+    """
+    out = np.full(np.shape(signatures)[0], np.nan)
+    z, index, scale = _rms_space(signatures, points)
+    if z.shape[0] < 2:
+        return out
+    if z.shape[0] <= BRUTE_FORCE_MAX:
+        squared = np.einsum("ij,ij->i", z, z)
+        nearest = np.empty(z.shape[0])
+        for start in range(0, z.shape[0], 1024):
+            block = squared[start: start + 1024, None] + squared[None, :] - 2 * z[start: start + 1024] @ z.T
+            block[np.arange(block.shape[0]), np.arange(start, start + block.shape[0])] = np.inf
+            nearest[start: start + 1024] = np.sqrt(np.maximum(block.min(axis=1), 0))
+    else:
+        from scipy.spatial import cKDTree
+
+        _, _, vt = np.linalg.svd(z - z.mean(axis=0), full_matrices=False)
+        projected = z @ vt[:16].T
+        _, neighbour = cKDTree(projected).query(projected, k=2)
+        nearest = np.linalg.norm(z - z[neighbour[:, 1]], axis=1)
+    out[index] = nearest / scale
+    return out

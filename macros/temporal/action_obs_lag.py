@@ -1,0 +1,85 @@
+"""action_obs_lag: Frames by which the state's velocity trails the action's."""
+
+import numpy as np
+
+from calibra.metrics import segments as sg
+from calibra.metrics.define import metric
+from calibra.metrics.frames import Frames, Options
+
+MAX_LAG_S = 1.0
+
+
+@metric(
+    name="action_obs_lag",
+    version=1,
+    analyzer="temporal",
+    unit="frames",
+    better="lower",
+    needs=("action", "state"),
+    negligible=1,
+    description=("Frames of lag (0 to 1 s) maximising the cross-correlation of action velocity and state velocity, "
+                 "summed over dimensions. NULL when action and state widths differ."),
+    citation="time-delay estimation by cross-correlation (Knapp & Carter 1976)",
+)
+def action_obs_lag(f: Frames) -> np.ndarray:
+    return action_obs_lag_batch(f)
+
+
+def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
+    """Per episode: the frame lag in [0, fps * max_lag_s] maximising the cross-correlation of the
+    z-scored action and state velocities, summed over dimensions (NaN when widths differ)."""
+    from scipy.fft import irfft, next_fast_len, rfft  # here: importing scipy.fft costs every command 0.2 s
+
+    seg, n, fps = f.seg, f.n, f.options.fps
+    if f.action.shape[1] != f.state.shape[1]:
+        return f.nan()  # other widths: action and state dimensions do not correspond
+    width = f.action.shape[1]
+    va, sv = f.actions.steps
+    vs, _ = f.states.steps
+    mean_a, mean_s = sg.mean(va, sv, n), sg.mean(vs, sv, n)
+    std_a = np.sqrt(sg.mean((va - mean_a[sv]) ** 2, sv, n))
+    std_s = np.sqrt(sg.mean((vs - mean_s[sv]) ** 2, sv, n))
+    usable = (std_a > 0) & (std_s > 0)  # (n, width): a dimension that never moves tells nothing
+    with np.errstate(invalid="ignore", divide="ignore"):
+        za = np.where(usable[sv], (va - mean_a[sv]) / std_a[sv], 0.0)
+        zs = np.where(usable[sv], (vs - mean_s[sv]) / std_s[sv], 0.0)
+    rows = sg.counts(sv, n)
+    max_lag = np.minimum(int(round(fps * max_lag_s)), rows // 2)
+    best_lag = np.full(n, np.nan)
+    starts = np.r_[0, np.cumsum(rows)[:-1]]
+    # Cross-correlation at every lag at once, by FFT over episodes padded to a common length, a
+    # chunk of episodes at a time so the spectra stay small.
+    chunk = max(1, int(2e7 // max(1, rows.max(initial=1) * 4 * width)))
+    for first in range(0, n, chunk):
+        ids = np.arange(first, min(n, first + chunk))
+        length = int(rows[ids].max(initial=0))
+        if length < 2:
+            continue
+        # Lags up to K need padding to length + K only (no wrap-around below K), not 2 * length.
+        n_fft = next_fast_len(length + int(max_lag[ids].max(initial=0)) + 1, real=True)
+        # (episode, dimension, frame): the FFT runs along contiguous memory.
+        block_a = np.zeros((ids.size, width, length))
+        block_s = np.zeros((ids.size, width, length))
+        lo, hi = starts[ids[0]], starts[ids[-1]] + rows[ids[-1]]
+        e = sv[lo:hi] - ids[0]
+        r = np.arange(lo, hi) - starts[sv[lo:hi]]
+        block_a[e, :, r], block_s[e, :, r] = za[lo:hi], zs[lo:hi]
+        spectrum = np.conj(rfft(block_a, n_fft, axis=2)) * rfft(block_s, n_fft, axis=2)
+        cross = irfft(spectrum.sum(axis=1), n_fft, axis=1)  # cross[e, k] = sum_t a[t] s[t+k]
+        k = np.arange(int(max_lag[ids].max(initial=0)) + 1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            score = cross[:, k] / (rows[ids][:, None] - k[None, :])
+        score[k[None, :] > max_lag[ids][:, None]] = -np.inf
+        best_lag[ids] = np.argmax(score, axis=1)
+    finite = sg.reduce(np.minimum, (np.all(np.isfinite(f.action), axis=1)
+                                    & np.all(np.isfinite(f.state), axis=1)).astype(float), seg, n, 1.0) > 0
+    best_lag[(sg.counts(seg, n) < 8) | ~finite | ~usable.any(axis=1)] = np.nan
+    return best_lag
+
+
+def compute_action_obs_lag(action, state, fps: float, max_lag_s: float = MAX_LAG_S) -> float:
+    """Frames by which the state's velocity trails the action's: the lag in [0, fps * max_lag_s]
+    maximising their cross-correlation, summed over the dimensions (z-scored). NaN when action and
+    state differ in width."""
+    return float(action_obs_lag_batch(Frames.one(action=action, state=state, options=Options(fps=fps)),
+                                      max_lag_s)[0])
