@@ -2,7 +2,7 @@
 
 The features are what `calibra prune` selects on, made by calibra's own code: simulated episodes
 (calibra.synth, 40 frames x 7-D, with near-duplicates planted) -> action signatures
-(calibra.metrics.coverage.signature_batch) -> standardised and projected on 16 principal
+(the action_signature metric, macros/coverage/action_signature.py) -> standardised and projected on 16 principal
 components (calibra.coreset.features.project). Measured in this one run:
 
   numpy strategies on all N episodes: farthest-point (diversity), k-center, facility location
@@ -30,8 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import emit, machine, params  # noqa: E402
 
 from calibra.coreset import features, strategies  # noqa: E402
-from calibra.metrics.coverage import signature_batch  # noqa: E402
-from calibra.metrics.segments import Batch  # noqa: E402
+from calibra.engine import macros  # noqa: E402
+from calibra.metrics.frames import Frames  # noqa: E402
 from calibra.synth import simulate_dataset  # noqa: E402
 
 
@@ -40,7 +40,8 @@ def make_features(n: int, frames: int, seed: int) -> np.ndarray:
     x = np.concatenate([ep.action for ep in episodes]).astype(np.float64)
     seg = np.repeat(np.arange(n), [len(ep.action) for ep in episodes])
     t = np.concatenate([ep.timestamp for ep in episodes])
-    return features.project(signature_batch(Batch(t, x, seg, n)))
+    signature = macros.scan()["action_signature"].kernel  # the shipped definition, on one chunk
+    return features.project(signature(Frames(t, x, None, seg, n)))
 
 
 def timed(fn, *args):

@@ -1,6 +1,8 @@
-"""On every real LeRobot dataset, the SQL macros (run by DuckDB over the catalog) equal the plain
-numpy functions of calibra.metrics applied to the episodes read straight from the Parquet files
-with pyarrow. This is what lets a notebook user and `calibra audit` quote the same numbers."""
+"""On every real LeRobot dataset, the metrics as the engine materialises them (SQL macros in
+DuckDB, Python metrics on streamed chunks of episodes) equal calibra.metrics' one-episode helpers
+applied to the episodes read straight from the Parquet files with pyarrow, and numpy oracles
+written in tests/reference.py for the SQL macros. This is what lets a notebook user and
+`calibra audit` quote the same numbers."""
 
 import json
 import math
@@ -11,7 +13,7 @@ import pytest
 import calibra
 from calibra import metrics
 from calibra.adapters.lerobot_layout import ACTION_KEYS, STATE_KEYS
-from calibra.metrics.coverage import compute_signature
+from calibra.metrics import compute_signature
 from tests import reference
 from tests.conftest import real_dataset_params
 
@@ -64,9 +66,10 @@ def test_sql_macros_equal_numpy_functions(root):
             "frozen_state_fraction": metrics.compute_frozen_state_fraction(a, s),
             "stuck_joint_fraction": metrics.compute_stuck_joint_fraction(a, s),
             "contact_density": metrics.compute_contact_density(a, s),
-            "nan_count": metrics.compute_nan_count(a) + metrics.compute_nan_count(s),
-            "jitter_cv": metrics.compute_jitter_cv(t),
-            "dropout_rate": metrics.compute_dropout_rate(t, fps),
+            # SQL macros: numpy oracles written here and in tests/reference.py, not the definitions
+            "nan_count": int(np.size(a) + np.size(s) - np.isfinite(a).sum() - np.isfinite(s).sum()),
+            "jitter_cv": reference.jitter_cv(t),
+            "dropout_rate": reference.dropout_rate(t, fps),
             "grasp_events": (metrics.compute_grasp_events(a[:, grippers], a_lo[grippers], a_hi[grippers])
                              if grippers else None),
         }

@@ -4,6 +4,7 @@ generated data. Real-data equality is in tests/integration/test_real_lerobot.py.
 import json
 import math
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -24,7 +25,17 @@ def test_registry_is_built_by_scanning_and_documents_every_macro():
         assert m.path.stem.startswith(m.name)
         assert m.description and m.citation and m.unit
         assert m.better in ("lower", "higher", "none")
-        assert f"MACRO {m.name}(" in m.body
+        assert len(m.code_hash) == 16
+        if m.kernel is None:
+            assert m.path.suffix == ".sql" and f"MACRO {m.name}(" in m.body
+        else:  # a Python metric: its header is its decorator, its file is named after it
+            assert m.path.suffix == ".py" and m.view == "frames" and f"def {m.name}(" in m.body
+
+
+def test_a_python_metrics_code_hash_covers_the_calibra_code_it_uses():
+    ldlj = macros.scan()["ldlj"]
+    used = {Path(p).name for p in macros._calibra_sources(macros.module_of(ldlj))}
+    assert {"ldlj.py", "segments.py", "kinematics.py", "frames.py"} <= used
 
 
 def test_highest_version_wins(tmp_path):

@@ -3,12 +3,14 @@
 import shutil
 
 import pyarrow.parquet as pq
+import pytest
 
 import calibra
 from calibra.engine import macros
 from calibra.engine.open import open_catalog
 from calibra.resources import data_dir
 from calibra.synth import simulate_dataset, write_lerobot_v21
+from tests.conftest import DUMMY_EPISODES
 
 
 def _open(root, **kw):
@@ -42,7 +44,75 @@ def test_version_bump_recomputes_that_column_only(make_dataset, tmp_path):
     assert set(report.reused_columns) == set(macros.scan(macro_dir)) - {"jitter_cv"}
     assert report.computed_episodes == 0 and report.passes == 1
     versions = pq.read_schema(next(root.parent.glob("calibra_home/datasets/*/episode_metrics.parquet"))).metadata
-    assert b'"jitter_cv": 2' in versions[b"calibra.materialisation"]
+    assert b'"jitter_cv": "2:' in versions[b"calibra.materialisation"]
+    assert report.reasons == {"jitter_cv": "version 1 -> 2"}
+
+
+def _edit(path, old, new):
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new))
+
+
+@pytest.mark.parametrize("file, old, new, metric", [
+    ("smoothness/ldlj.py", "return ldlj_batch(f.action_velocity)", "return 2 * ldlj_batch(f.action_velocity)", "ldlj"),
+    ("temporal/jitter_cv.sql", "stddev_samp(dt) / nullif(avg(dt), 0)", "2 * stddev_samp(dt) / nullif(avg(dt), 0)",
+     "jitter_cv"),
+])
+def test_an_edited_definition_is_recomputed_without_a_version_bump(make_dataset, tmp_path, file, old, new, metric):
+    root = make_dataset()
+    macro_dir = tmp_path / "macros"
+    shutil.copytree(data_dir("macros"), macro_dir)
+    _, _, before = _open(root, macro_dir=macro_dir)
+    _edit(macro_dir / file, old, new)  # the version stays 1
+    _, report, after = _open(root, macro_dir=macro_dir)
+    assert report.recomputed_columns == [metric]
+    assert "definition changed" in report.reasons[metric] and "without a version bump" in report.reasons[metric]
+    for ep, row in before.items():
+        if row[metric] is not None:
+            assert after[ep][metric] == pytest.approx(2 * row[metric])
+
+
+NEW_PYTHON_METRIC = '''
+import numpy as np
+
+from calibra.metrics import segments as sg
+from calibra.metrics.define import metric
+
+
+@metric(name="path_length", version=1, analyzer="coverage", unit="action units", better="none",
+        needs=("action",), description="Sum of the action's step lengths.", citation="arc length")
+def path_length(f):
+    steps, seg = f.actions.steps
+    return sg.total(sg.row_norm(steps), seg, f.n)
+'''
+
+NEW_SQL_METRIC = """-- name: last_timestamp
+-- version: 1
+-- analyzer: temporal
+-- grain: episode
+-- unit: seconds
+-- better: none
+-- needs: step_intervals(timestamp)
+-- description: The episode's last timestamp.
+CREATE OR REPLACE MACRO last_timestamp(timestamp) AS max(timestamp);
+"""
+
+
+def test_a_new_metric_is_one_file(make_dataset, tmp_path):
+    root = make_dataset()
+    macro_dir = tmp_path / "macros"
+    shutil.copytree(data_dir("macros"), macro_dir)
+    (macro_dir / "coverage" / "path_length.py").write_text(NEW_PYTHON_METRIC)
+    (macro_dir / "temporal" / "last_timestamp.sql").write_text(NEW_SQL_METRIC)
+    cat = open_catalog(str(root), macro_dir=macro_dir)
+    rows = cat.con.sql("SELECT episode_index, path_length, last_timestamp FROM episode_metrics").fetchall()
+    catalog = dict(cat.con.sql("SELECT name, language FROM metrics_catalog").fetchall())
+    cat.close()
+    assert len(rows) == DUMMY_EPISODES and all(p > 0 and t > 0 for _, p, t in rows)
+    assert catalog["path_length"] == "python" and catalog["last_timestamp"] == "sql"
+    doc = macros.markdown(macros.scan(macro_dir))
+    assert "`path_length`" in doc and "`last_timestamp`" in doc
 
 
 def test_new_episode_file_computes_that_episode_only(make_dataset):

@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from calibra import metrics
-from calibra.metrics import segments as sg
-from calibra.metrics.coverage import compute_signature, near_duplicate_pairs
+from calibra.engine import macros
+from calibra.metrics import compute_signature
+from calibra.metrics.frames import Constants, Frames, Options
+from calibra.metrics.neighbours import near_duplicate_pairs
 from calibra.metrics.segments import Batch
 
 FS = 100.0
@@ -76,7 +78,7 @@ def test_lag_clipping_dead_dimensions_and_nan():
     assert metrics.compute_zero_variance_dims(dead) == 1
     broken = x.copy()
     broken[5, 0] = np.nan
-    assert metrics.compute_nan_count(broken) == 1
+    assert metrics.compute("nan_count", action=broken) == 1
 
 
 def test_entropy_bounds_and_grasps():
@@ -94,20 +96,20 @@ def test_near_duplicates_are_found_and_only_they():
     assert [(i, j) for i, j, _ in pairs] == [(3, 12)]
 
 
-def test_batches_equal_one_episode_at_a_time():
+def test_a_chunk_of_episodes_equals_one_episode_at_a_time():
+    # Every Python metric of the registry, run on four episodes stacked in one Frames chunk (as
+    # the engine runs it), equals calibra.metrics.compute on each episode alone.
     rng = np.random.default_rng(4)
     xs = [np.cumsum(rng.normal(size=(n, 4)), 0) for n in (40, 300, 7, 123)]
+    ss = [x + rng.normal(scale=0.1, size=x.shape) for x in xs]
     ts = [np.arange(len(x)) / 30.0 for x in xs]
     b = Batch.stack(ts, xs)
-    from calibra.metrics import smoothness, temporal
-
-    assert np.allclose(smoothness.jerk_spike_rate_batch(b),
-                       [metrics.compute_jerk_spike_rate(x, t) for x, t in zip(xs, ts, strict=True)], equal_nan=True)
-    assert np.allclose(temporal.static_fraction_batch(b),
-                       [metrics.compute_static_fraction(x, t) for x, t in zip(xs, ts, strict=True)], equal_nan=True)
-    v, tv, sv = sg.derivative(b.x, b.t, b.seg)
-    one_by_one = []
-    for x, t in zip(xs, ts, strict=True):
-        vx, tx = metrics.velocity(x, t)
-        one_by_one.append(metrics.compute_sparc(vx, timestamps=tx))
-    assert np.allclose(smoothness.sparc_batch(Batch(tv, v, sv, b.n)), one_by_one, equal_nan=True)
+    chunk = Frames(b.t, b.x, np.concatenate(ss), b.seg, b.n, Options(fps=30.0))
+    chunk.constants = Constants(np.min(b.x, 0), np.max(b.x, 0), np.min(chunk.state, 0), np.max(chunk.state, 0))
+    for m in macros.scan().values():
+        if m.kernel is None or m.relative:  # relative: the episode alone has other ranges
+            continue
+        together = np.asarray(m.kernel(chunk), dtype=np.float64).reshape(b.n, -1)
+        alone = np.array([np.ravel(metrics.compute(m.name, timestamps=t, action=x, state=s, fps=30.0))
+                          for x, s, t in zip(xs, ss, ts, strict=True)]).reshape(b.n, -1)
+        assert np.allclose(together, alone, equal_nan=True), m.name
