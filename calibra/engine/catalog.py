@@ -27,7 +27,7 @@ CONSTANT_VIEWS = ("stats_check",)
 REGISTRY_VIEWS = ("references", "claims")
 # Views over the materialised tables, created once they exist.
 METRIC_VIEWS = ("episode_metrics", "episode_features", "dataset_metrics", "near_duplicates", "episode_neighbours",
-                "timing", "dataset_level", "outliers", "flags")
+                "timing", "dataset_level", "episode_scores", "outliers", "flags")
 
 
 render = sqlfiles.render

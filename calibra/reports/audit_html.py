@@ -46,21 +46,6 @@ def histogram(values, mean) -> dict | None:
     return {"bars": bars, "mean_x": mean_x, "lo": f"{lo:.3g}", "hi": f"{hi:.3g}", "w": HIST_W, "h": HIST_H}
 
 
-def _robust_z(a: np.ndarray, better: str) -> np.ndarray:
-    """Modified z (Iglewicz-Hoaglin), signed so that positive is the worse direction."""
-    finite = a[np.isfinite(a)]
-    if finite.size < 2:
-        return np.zeros_like(a)
-    median = np.median(finite)
-    mad = np.median(np.abs(finite - median))
-    z = 0.6745 * (a - median) / mad if mad > 0 else np.zeros_like(a)
-    if better == "higher":
-        z = -z
-    elif better not in ("lower",):
-        z = np.abs(z)
-    return np.nan_to_num(z, nan=0.0)
-
-
 def _colour(z: float) -> str:
     """Grey within 1, then towards orange, red at the flag threshold and beyond."""
     t = min(max((z - 1.0) / (Z_FLAG - 1.0), 0.0), 1.0)
@@ -69,23 +54,26 @@ def _colour(z: float) -> str:
 
 
 def strip(cat: Catalog, metrics: list[dict]) -> dict:
+    """Each episode's modified z per metric, worse direction positive, as the episode_scores
+    view (the one the outliers view filters) gives it."""
     columns = scalar_metrics(cat)
-    table = run_sql(cat.con, "SELECT * FROM episode_metrics ORDER BY episode_index")
-    episodes = table["episode_index"].to_numpy()
+    episodes = run_sql(cat.con, "SELECT episode_index FROM episode_metrics ORDER BY 1")["episode_index"].to_numpy()
+    scores = run_sql(cat.con, catalog.render("reports/strip_scores")).to_pylist()
+    worse = {(s["metric"], s["episode_index"]): s["worse_z"] for s in scores}
     better = {m["metric"]: m["better"] for m in metrics}
     rows = [m for m in columns if m in better and better[m] in ("lower", "higher")]
     groups = np.array_split(np.arange(len(episodes)), min(len(episodes), STRIP_MAX_COLUMNS))
     cell_w = STRIP_W / max(len(groups), 1)
     cells = []
     for r, metric in enumerate(rows):
-        values = np.array([np.nan if v is None else float(v) for v in table[metric].to_pylist()])
-        z = _robust_z(values, better[metric])
+        z = np.array([worse.get((metric, int(ep))) or 0.0 for ep in episodes])
         for c, group in enumerate(groups):
             worst = float(z[group].max()) if len(group) else 0.0
             first, last = int(episodes[group[0]]), int(episodes[group[-1]])
             label = f"{metric}, episode {first}" if first == last else f"{metric}, episodes {first}–{last}"
             cells.append({"x": c * cell_w, "y": r * STRIP_CELL_H, "w": cell_w + 0.2, "colour": _colour(worst),
-                          "label": f"{label}: modified z {worst:+.1f}"})
+                          "label": f"{label}: modified z {worst:+.1f}", "metric": metric, "z": worst,
+                          "episodes": [int(episodes[i]) for i in group]})
     return {"cells": cells, "rows": [{"name": m, "y": i * STRIP_CELL_H} for i, m in enumerate(rows)],
             "w": STRIP_W, "h": STRIP_CELL_H * len(rows), "n_episodes": len(episodes),
             "grouped": len(groups) < len(episodes)}

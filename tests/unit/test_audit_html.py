@@ -59,3 +59,22 @@ def test_headless_chromium_renders_every_plot(report, tmp_path):
     width, height = struct.unpack(">II", data[16:24])
     assert (width, height) == (1100, 2400)
     assert len(data) > 50_000  # a page of plots, not a blank one
+
+
+def test_the_strip_shows_the_outliers_views_z_where_the_mad_is_zero(make_dataset):
+    # 30 episodes, 20% with dropped frames: most episodes' dropout_rate is 0, so its MAD is 0 and
+    # the outliers view scores with the mean absolute deviation; the strip must show that z.
+    import calibra
+    from calibra.reports.audit_html import strip
+
+    root = make_dataset(n_episodes=30, defects={"dropped_frames": 0.2}, seed=3)
+    with calibra.open(root) as ds:
+        mad = ds.sql("SELECT mad FROM episode_scores WHERE metric = 'dropout_rate' LIMIT 1").item()
+        flagged = ds.sql("SELECT episode_index, modified_z FROM outliers "
+                         "WHERE metric = 'dropout_rate' AND is_worse").rows()
+        cells = strip(ds._cat, [{"metric": m, "better": b} for m, b in
+                                ds.sql("SELECT name, better FROM metrics_catalog").rows()])["cells"]
+    assert mad == 0 and len(flagged) >= 3
+    shown = {c["episodes"][0]: c["z"] for c in cells if c["metric"] == "dropout_rate"}
+    for episode, z in flagged:
+        assert z > 3.5 and shown[episode] == pytest.approx(z)
