@@ -5,6 +5,7 @@ from typing import Annotated
 import typer
 
 from calibra.cli import common
+from calibra.engine import macros
 from calibra.exit_codes import ExitCode
 from calibra.reports import claims as registry
 from calibra.reports import references
@@ -23,14 +24,15 @@ def claims(
     """List the claims, their evidence and confidence; --check is what CI runs.
 
     --check fails when active claims outnumber the reference profiles, a claim cites a reference
-    that does not exist, or a claim's evidence is not what the profiles give.
+    that does not exist, a claim's evidence is not what the profiles give, or a shipped profile was
+    made with a metric definition (version and code hash) that is no longer the code's.
 
     Example: calibra claims --check
     """
     profiles = references.shipped()
     found = registry.load_all()
     changed = registry.update(found, profiles) if update else []
-    problems = registry.check(found, profiles)
+    problems = registry.check(found, profiles, macros.scan(macros.shipped()))
     summaries = [registry.summary(c) for c in found]
     if json_out:
         common.print_json({"claims": summaries, "problems": problems, "updated": changed,

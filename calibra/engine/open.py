@@ -67,6 +67,7 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         tmp.unlink(missing_ok=True)
         raise
     info["macro_versions"] = {m.name: m.version for m in registry.values()}
+    info["macro_keys"] = {m.name: m.key for m in registry.values()}  # version:code hash of each definition
     info["catalog_signature"] = catalog.signature(registry)
     ws.write_json(folder / ws.DATASET_JSON, info)
     return Catalog(folder, info, catalog.connect(folder, read_only=True), landed.reused, report)

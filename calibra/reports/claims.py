@@ -94,9 +94,23 @@ def summary(claim: dict) -> dict:
     }
 
 
-def check(claims: list[dict], references: dict[str, dict]) -> list[str]:
-    """Problems that make the registry untrustworthy; empty when it is sound."""
+def stale_definitions(profile: dict, registry: dict) -> list[str]:
+    """The metrics whose definition in ``registry`` is not the one ``profile`` was made with."""
+    made_with = profile.get("macro_keys") or {}
+    return sorted(name for name, m in registry.items()
+                  if name in profile.get("metrics", {}) and made_with.get(name) != m.key)
+
+
+def check(claims: list[dict], references: dict[str, dict], registry: dict | None = None) -> list[str]:
+    """Problems that make the registry untrustworthy; empty when it is sound. With ``registry``
+    (the metric definitions), a reference profile made by other definitions is one."""
     problems = []
+    for name, profile in sorted((registry is not None and references or {}).items()):
+        stale = stale_definitions(profile, registry)
+        if stale:
+            problems.append(f"reference {name} was made with other definitions of {', '.join(stale[:5])}"
+                            f"{' and more' if len(stale) > 5 else ''} than the code's: re-run "
+                            "python experiments/make_references.py, then calibra claims --update")
     active = [c for c in claims if c["status"] == "active"]
     if len(active) > len(references):
         problems.append(f"{len(active)} active claims but only {len(references)} reference profiles: "

@@ -46,6 +46,8 @@ def profile(cat: Catalog, name: str, control_mode: str | None = None, descriptio
         "created": datetime.date.today().isoformat(),
         "calibra_version": __version__,
         "macro_versions": info.get("macro_versions", {}),
+        # version:hash of the code of every definition that computed these numbers (claims --check)
+        "macro_keys": info.get("macro_keys", {}),
         "metrics": metrics,
         "dataset_level": level,
     }

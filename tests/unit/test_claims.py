@@ -60,6 +60,33 @@ def test_check_finds_every_unsound_registry():
     assert registry.check(retired, profiles) == []
 
 
+def test_check_fails_on_a_profile_made_with_another_definition(tmp_path):
+    import shutil
+
+    from calibra.engine import macros
+    from calibra.resources import data_dir
+
+    registry_now = macros.scan()
+    profiles = {"a": {**_profile(0.0), "macro_keys": {"jitter_cv": registry_now["jitter_cv"].key}}}
+    sound = _claim()
+    sound["evidence"] = registry.evidence_from(sound, profiles)
+    assert registry.check([sound], profiles, registry_now) == []
+    edited = tmp_path / "macros"
+    shutil.copytree(data_dir("macros"), edited)
+    path = edited / "temporal" / "jitter_cv.sql"
+    path.write_text(path.read_text().replace("stddev_samp(dt)", "stddev_pop(dt)"))  # same version, other code
+    problems = registry.check([sound], profiles, macros.scan(edited))
+    assert any("reference a was made with other definitions of jitter_cv" in p for p in problems), problems
+
+
+def test_the_shipped_profiles_were_made_by_the_shipped_definitions():
+    from calibra.engine import macros
+
+    for name, profile in references.shipped().items():
+        assert registry.stale_definitions(profile, macros.scan()) == [], \
+            f"{name}: re-run python experiments/make_references.py"
+
+
 def test_update_rewrites_the_evidence(tmp_path):
     path = tmp_path / "T001.json"
     path.write_text(json.dumps(_claim()))
