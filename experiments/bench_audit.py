@@ -1,4 +1,5 @@
-"""Benchmark a cold and a warm `calibra audit` against a naive script and lerobot-doctor.
+"""Benchmark a cold and a warm `calibra audit` against a naive script, calibra's own earlier
+code and lerobot-doctor.
 
 Generates a LeRobot v2.1 dataset (default 2,000 episodes x 500 frames x 14-D, with a 4 KB
 embedded image column per frame), then, in the same run and on the same files, times and
@@ -9,7 +10,15 @@ measures the peak resident memory of:
   calibra_engine_metrics  a cold audit with only the per-frame SQL metrics (n_frames, jitter_cv,
                  dropout_rate, nan_count, frame_index_gaps and the timing view's three): the baseline
   naive          each episode's whole Parquet file read with pyarrow, metrics looped in numpy
-  lerobot_doctor `lerobot-doctor check DATA --json` (PyPI: lerobot-doctor), when installed
+  calibra_main   the same cold audit by calibra at --baseline-commit (default 5aa5f0e, the code
+                 before the metric-layer rework), installed from this repository's history into
+                 its own virtual environment under the scratch folder (skipped with --skip-baseline)
+  lerobot_doctor `lerobot-doctor check DATA --json` (PyPI: lerobot-doctor), when installed, or
+                 installed into its own virtual environment with --install-doctor
+
+It also embeds what each metric costs (experiments/metric_costs.py: ms per million frames), and
+with --scale K repeats the cold audit on a dataset K times as many episodes without the image
+column, reporting its time and peak memory against the 1x dataset's cold audit of the same run.
 
 Every command runs in its own child process; peak memory is that child's ru_maxrss. The round
 runs twice: with the dataset's pages evicted from the OS page cache before every command
@@ -29,6 +38,10 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _report import emit  # noqa: E402
 
 # Runs one command as a grandchild and reports its wall time and peak RSS (kB on Linux).
 _MEASURE = """
@@ -77,7 +90,8 @@ def evict(root: Path) -> None:
                 os.close(fd)
 
 
-def run_round(data: Path, scratch: Path, doctor: str | None, naive: bool, cold_cache: bool) -> dict:
+def run_round(data: Path, scratch: Path, doctor: str | None, naive: bool, cold_cache: bool,
+              baseline: list[str] | None = None) -> dict:
     def timed(cmd, env=None):
         if cold_cache:
             evict(data)
@@ -92,6 +106,9 @@ def run_round(data: Path, scratch: Path, doctor: str | None, naive: bool, cold_c
     results["calibra_engine_metrics"] = timed(calibra, {**env, "CALIBRA_MACROS": str(engine_macros(scratch))})
     if naive:
         results["naive"] = timed([sys.executable, "-c", _NAIVE, str(data), "50"])
+    if baseline:
+        shutil.rmtree(workspace, ignore_errors=True)
+        results["calibra_main"] = timed([*baseline, "audit", str(data), "--json"], env)
     if doctor:
         results["lerobot_doctor"] = timed([doctor, "check", str(data), "--json"])
     cold = results["calibra_cold"]
@@ -125,8 +142,64 @@ def engine_macros(scratch: Path) -> Path:
     return folder
 
 
-def find_doctor(explicit: str | None) -> str | None:
-    return explicit or shutil.which("lerobot-doctor")
+def find_doctor(explicit: str | None, install: bool, scratch: Path) -> str | None:
+    found = explicit or shutil.which("lerobot-doctor") or os.environ.get("LEROBOT_DOCTOR")
+    if found or not install:
+        return found
+    venv = scratch / "venv_doctor"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    p = subprocess.run([str(venv / "bin" / "pip"), "install", "--quiet", "lerobot-doctor"], capture_output=True)
+    return str(venv / "bin" / "lerobot-doctor") if p.returncode == 0 else None
+
+
+def install_baseline(commit: str, scratch: Path) -> list[str] | str:
+    """calibra as of ``commit`` (from this checkout's history) in its own venv: its command, or why not."""
+    repo = Path(__file__).resolve().parents[1]
+    source, venv = scratch / f"calibra_{commit}", scratch / f"venv_{commit}"
+    source.mkdir(parents=True, exist_ok=True)
+    archive = subprocess.run(["git", "-C", str(repo), "archive", commit], capture_output=True)
+    if archive.returncode != 0:
+        return f"git archive {commit} failed: {archive.stderr.decode()[-300:]}"
+    subprocess.run(["tar", "-x", "-C", str(source)], input=archive.stdout, check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    p = subprocess.run([str(venv / "bin" / "pip"), "install", "--quiet", str(source)], capture_output=True)
+    if p.returncode != 0:
+        return f"pip install of {commit} failed: {p.stderr.decode()[-300:]}"
+    return [str(venv / "bin" / "python"), "-m", "calibra"]
+
+
+def metric_costs(data: Path, scratch: Path) -> dict:
+    """experiments/metric_costs.py on the benchmark dataset, in its own process."""
+    script = Path(__file__).resolve().parent / "metric_costs.py"
+    env = {**os.environ, "CALIBRA_HOME": str(scratch / "workspace_costs")}
+    p = subprocess.run([sys.executable, str(script), str(data)], capture_output=True, text=True, env=env)
+    return json.loads(p.stdout) if p.returncode == 0 else {"error": p.stderr[-1000:]}
+
+
+def scale_round(args, scratch: Path, base: dict) -> dict:
+    """The cold audit on a dataset ``args.scale`` times as large (no image column), against ``base``."""
+    from calibra.synth.demo import build_demo
+
+    data = scratch / "dataset_scaled"
+    build_demo(n_episodes=args.episodes * args.scale, n_frames=args.frames, dim=args.dim, seed=args.seed,
+               image_bytes=0, out=data)
+    out = {"episodes": args.episodes * args.scale, "frames_per_episode": args.frames, "image_bytes_per_frame": 0}
+    for label, cold_cache in (("page_cache_evicted", True), ("page_cache_warm", False)):
+        workspace = scratch / f"workspace_scaled_{label}"
+        shutil.rmtree(workspace, ignore_errors=True)
+        if cold_cache:
+            evict(data)
+        env = {**os.environ, "CALIBRA_HOME": str(workspace)}
+        r = measure([sys.executable, "-m", "calibra", "audit", str(data), "--json"], env)
+        one = base.get(label, {}).get("calibra_cold", {})
+        if r.get("rc") == 0 and one.get("rc") == 0:
+            r.pop("stderr_tail", None)
+            r["time_vs_1x_cold"] = r["wall_s"] / one["wall_s"]
+            r["memory_vs_1x_cold"] = r["peak_rss_mb"] / one["peak_rss_mb"]
+        out[label] = r
+        shutil.rmtree(workspace, ignore_errors=True)
+    shutil.rmtree(data, ignore_errors=True)
+    return out
 
 
 def main() -> None:
@@ -139,6 +212,11 @@ def main() -> None:
     ap.add_argument("--data", type=Path, help="reuse (or create) the generated dataset here")
     ap.add_argument("--doctor", help="path to the lerobot-doctor executable (default: on PATH)")
     ap.add_argument("--skip-doctor", action="store_true")
+    ap.add_argument("--install-doctor", action="store_true", help="pip install lerobot-doctor into a scratch venv")
+    ap.add_argument("--baseline-commit", default="5aa5f0e", help="earlier calibra to time beside this one")
+    ap.add_argument("--skip-baseline", action="store_true")
+    ap.add_argument("--scale", type=int, default=0, help="also audit a dataset this many times as large")
+    ap.add_argument("--out", type=Path, help="also write the JSON here")
     ap.add_argument("--skip-naive", action="store_true")
     ap.add_argument("--keep", action="store_true", help="keep the generated dataset")
     ap.add_argument("--warm-cache-only", action="store_true", help="skip the evicted-page-cache round")
@@ -149,26 +227,37 @@ def main() -> None:
     scratch = Path(tempfile.mkdtemp(prefix="calibra_bench_"))
     data = args.data or scratch / "dataset"
     t = time.perf_counter()
-    build_demo(n_episodes=args.episodes, n_frames=args.frames, dim=args.dim, seed=args.seed,
-               image_bytes=args.image_bytes, out=data)
+    if not (args.data and (data / "meta" / "info.json").exists()):  # --data of an earlier run is reused
+        build_demo(n_episodes=args.episodes, n_frames=args.frames, dim=args.dim, seed=args.seed,
+                   image_bytes=args.image_bytes, out=data)
     generate_s = time.perf_counter() - t
     size_mb = sum(f.stat().st_size for f in data.rglob("*") if f.is_file()) / 2**20
 
-    doctor = None if args.skip_doctor else find_doctor(args.doctor)
+    doctor = None if args.skip_doctor else find_doctor(args.doctor, args.install_doctor, scratch)
+    baseline = None if args.skip_baseline else install_baseline(args.baseline_commit, scratch)
+    baseline_note = baseline if isinstance(baseline, str) else None
+    baseline = baseline if isinstance(baseline, list) else None
     rounds = {}
     if not args.warm_cache_only:
-        rounds["page_cache_evicted"] = run_round(data, scratch, doctor, not args.skip_naive, cold_cache=True)
-    rounds["page_cache_warm"] = run_round(data, scratch, doctor, not args.skip_naive, cold_cache=False)
+        rounds["page_cache_evicted"] = run_round(data, scratch, doctor, not args.skip_naive, cold_cache=True,
+                                                 baseline=baseline)
+    rounds["page_cache_warm"] = run_round(data, scratch, doctor, not args.skip_naive, cold_cache=False,
+                                          baseline=baseline)
     doctor_note = None if doctor else ("--skip-doctor" if args.skip_doctor else
-                                       "lerobot-doctor not installed (pip install lerobot-doctor)")
-    print(json.dumps({
+                                       "lerobot-doctor not installed (pip install lerobot-doctor, or --install-doctor)")
+    costs = metric_costs(data, scratch)
+    scaled = scale_round(args, scratch, rounds) if args.scale else None
+    emit({
         "dataset": {"episodes": args.episodes, "frames_per_episode": args.frames, "dim": args.dim,
                     "image_bytes_per_frame": args.image_bytes, "size_mb": round(size_mb, 1),
                     "generate_s": round(generate_s, 1)},
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()},
         "lerobot_doctor_skipped": doctor_note,
+        "baseline": None if args.skip_baseline else {"commit": args.baseline_commit, "error": baseline_note},
         "results": rounds,
-    }, indent=2))
+        "metric_costs": costs,
+        "scaled": scaled,
+    }, args.out)
     if not args.keep:
         shutil.rmtree(scratch, ignore_errors=True)
 

@@ -7,6 +7,7 @@ the widths of action and state, and compares what it finds with what meta/ decla
 
 import json
 import os
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import duckdb
@@ -102,13 +103,19 @@ def _is_image_column(field: pa.Field) -> bool:
 
 def _read_footers(root: Path) -> tuple[dict[Path, pa.Schema], dict[Path, str]]:
     """Every file under data/: the schema of each readable Parquet file, the error of the rest."""
-    schemas, errors = {}, {}
     files = sorted(p for p in (root / layout.DATA_DIR).rglob("*") if p.is_file() and not p.name.startswith("."))
-    for p in files:
+
+    def read(p: Path):
         try:
-            schemas[p] = pq.read_schema(p)
+            return pq.read_schema(p), None
         except Exception as exc:  # pyarrow raises several kinds for a damaged file
-            errors[p] = str(exc)
+            return None, str(exc)
+
+    # pyarrow parses footers without the GIL: a v2.1 dataset of thousands of files reads them in parallel.
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        results = list(pool.map(read, files))
+    schemas = {p: s for p, (s, _) in zip(files, results, strict=True) if s is not None}
+    errors = {p: e for p, (_, e) in zip(files, results, strict=True) if e is not None}
     return schemas, errors
 
 

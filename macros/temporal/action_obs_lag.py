@@ -28,21 +28,20 @@ def action_obs_lag(f: Frames) -> np.ndarray:
 def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
     """Per episode: the frame lag in [0, fps * max_lag_s] maximising the cross-correlation of the
     z-scored action and state velocities, summed over dimensions (NaN when widths differ)."""
-    from scipy.fft import irfft, next_fast_len, rfft  # here: importing scipy.fft costs every command 0.2 s
-
     seg, n, fps = f.seg, f.n, f.options.fps
     if f.action.shape[1] != f.state.shape[1]:
         return f.nan()  # other widths: action and state dimensions do not correspond
     width = f.action.shape[1]
     va, sv = f.actions.steps
     vs, _ = f.states.steps
-    mean_a, mean_s = sg.mean(va, sv, n), sg.mean(vs, sv, n)
-    std_a = np.sqrt(sg.mean((va - mean_a[sv]) ** 2, sv, n))
-    std_s = np.sqrt(sg.mean((vs - mean_s[sv]) ** 2, sv, n))
+    centred_a, centred_s = va - sg.mean(va, sv, n)[sv], vs - sg.mean(vs, sv, n)[sv]
+    std_a = np.sqrt(sg.mean(centred_a**2, sv, n))
+    std_s = np.sqrt(sg.mean(centred_s**2, sv, n))
     usable = (std_a > 0) & (std_s > 0)  # (n, width): a dimension that never moves tells nothing
     with np.errstate(invalid="ignore", divide="ignore"):
-        za = np.where(usable[sv], (va - mean_a[sv]) / std_a[sv], 0.0)
-        zs = np.where(usable[sv], (vs - mean_s[sv]) / std_s[sv], 0.0)
+        # x / inf is 0: a dimension that is not usable contributes nothing
+        za = centred_a / np.where(usable, std_a, np.inf)[sv]
+        zs = centred_s / np.where(usable, std_s, np.inf)[sv]
     rows = sg.counts(sv, n)
     max_lag = np.minimum(int(round(fps * max_lag_s)), rows // 2)
     best_lag = np.full(n, np.nan)
@@ -56,7 +55,7 @@ def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
         if length < 2:
             continue
         # Lags up to K need padding to length + K only (no wrap-around below K), not 2 * length.
-        n_fft = next_fast_len(length + int(max_lag[ids].max(initial=0)) + 1, real=True)
+        n_fft = _fast_length(length + int(max_lag[ids].max(initial=0)) + 1)
         # (episode, dimension, frame): the FFT runs along contiguous memory.
         block_a = np.zeros((ids.size, width, length))
         block_s = np.zeros((ids.size, width, length))
@@ -64,8 +63,8 @@ def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
         e = sv[lo:hi] - ids[0]
         r = np.arange(lo, hi) - starts[sv[lo:hi]]
         block_a[e, :, r], block_s[e, :, r] = za[lo:hi], zs[lo:hi]
-        spectrum = np.conj(rfft(block_a, n_fft, axis=2)) * rfft(block_s, n_fft, axis=2)
-        cross = irfft(spectrum.sum(axis=1), n_fft, axis=1)  # cross[e, k] = sum_t a[t] s[t+k]
+        spectrum = np.conj(np.fft.rfft(block_a, n_fft, axis=2)) * np.fft.rfft(block_s, n_fft, axis=2)
+        cross = np.fft.irfft(spectrum.sum(axis=1), n_fft, axis=1)  # cross[e, k] = sum_t a[t] s[t+k]
         k = np.arange(int(max_lag[ids].max(initial=0)) + 1)
         with np.errstate(invalid="ignore", divide="ignore"):
             score = cross[:, k] / (rows[ids][:, None] - k[None, :])
@@ -75,6 +74,22 @@ def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
                                     & np.all(np.isfinite(f.state), axis=1)).astype(float), seg, n, 1.0) > 0
     best_lag[(sg.counts(seg, n) < 8) | ~finite | ~usable.any(axis=1)] = np.nan
     return best_lag
+
+
+def _fast_length(n: int) -> int:
+    """The smallest 2^a 3^b 5^c >= n: an FFT length pocketfft computes fast."""
+    best = 1 << max(0, (n - 1).bit_length())
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            m = p35
+            while m < n:
+                m *= 2
+            best = min(best, m)
+            p35 *= 3
+        p5 *= 5
+    return best
 
 
 def compute_action_obs_lag(action, state, fps: float, max_lag_s: float = MAX_LAG_S) -> float:
