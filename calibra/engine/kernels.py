@@ -25,7 +25,7 @@ from calibra.metrics.frames import Constants, Frames, Options
 
 # Frames per chunk: large enough that numpy's per-call overhead vanishes, small enough that a
 # metric's float64 temporaries stay a few MB.
-CHUNK_FRAMES = 65536
+CHUNK_FRAMES = 16384
 ROLES = ("action", "state")
 MOMENTS = ("count", "min", "max", "mean", "m2")
 # This file decides what the metrics receive: a change to it makes every materialised value stale.
@@ -154,38 +154,44 @@ def read_chunks(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes
 def frames_for(chunk: Chunk, needs: tuple[str, ...], options: Options, constants: Constants,
                cache: dict, only: np.ndarray | None = None) -> tuple[Frames | None, np.ndarray]:
     """The Frames of the chunk's episodes usable for ``needs`` (and among ``only``), and which
-    episodes those are; one Frames per set of needs and chunk, so metrics with the same needs
-    share derivatives."""
+    episodes those are. Metrics whose usable episodes are the same share one Frames (and so its
+    derivatives); each role is converted to float64 once per chunk."""
     roles = tuple(r for r in ROLES if r in needs) or ("action",)
-    if roles in cache:
-        return cache[roles]
     usable = np.ones(chunk.ids.size, dtype=bool) if only is None else only.copy()
     for role in roles:
         usable &= chunk.ok[role] if chunk.values[role] is not None else False
-    keep = usable[chunk.seg]
-    arrays = {r: chunk.values[r] for r in roles}
-    t, seg = chunk.t, chunk.seg
-    if not usable.all():
-        t, seg = t[keep], (np.cumsum(usable) - 1)[chunk.seg[keep]]
-        arrays = {r: sg.rows(x, keep) for r, x in arrays.items()}
-    result = (Frames(t, *(None if arrays.get(r) is None else arrays[r].astype(np.float64) for r in ROLES),
-                     seg, int(usable.sum()), options, constants) if usable.any() else None, usable)
-    cache[roles] = result
-    return result
+    key = usable.tobytes()
+    if key not in cache:
+        if not usable.any():
+            cache[key] = None
+        else:
+            full = cache.setdefault("float64", {})
+            for role in ROLES:
+                if role not in full and chunk.values[role] is not None:
+                    full[role] = chunk.values[role].astype(np.float64)
+            t, seg, arrays = chunk.t, chunk.seg, {r: full.get(r) for r in ROLES}
+            if not usable.all():
+                keep = usable[chunk.seg]
+                t, seg = t[keep], (np.cumsum(usable) - 1)[chunk.seg[keep]]
+                arrays = {r: None if x is None else sg.rows(x, keep) for r, x in arrays.items()}
+            cache[key] = Frames(t, arrays["action"], arrays["state"], seg, int(usable.sum()), options, constants)
+    return cache[key], usable
 
 
-def moments(chunk: Chunk) -> dict[str, list]:
+def moments(chunk: Chunk, cache: dict | None = None) -> dict[str, list]:
     """Per episode and dimension of each role: finite count, min, max, mean and the sum of squared
-    deviations from that mean (Chan et al.'s pairwise-combinable form), as list rows."""
+    deviations from that mean (Chan et al.'s pairwise-combinable form), as list rows. ``cache``
+    is run_metrics' (its float64 copies are reused)."""
     out = {}
     n = chunk.ids.size
+    full = (cache or {}).get("float64", {})
     for role in ROLES:
         x = chunk.values[role]
         if x is None:
             for m in MOMENTS:
                 out[moment_column(role, m)] = [None] * n
             continue
-        x = x.astype(np.float64)
+        x = full[role] if role in full else x.astype(np.float64)
         finite = np.isfinite(x)
         every = bool(finite.all())  # the usual case: no masking needed
         count = sg.total(finite.astype(np.float64), chunk.seg, n)
@@ -221,11 +227,12 @@ def _column(values: np.ndarray, usable: np.ndarray, vector: bool) -> list:
 
 
 def run_metrics(chunk: Chunk, metrics: list[Macro], options: Options, constants: Constants,
-                only: np.ndarray | None = None) -> dict[str, list]:
+                only: np.ndarray | None = None, cache: dict | None = None) -> dict[str, list]:
     """Every metric's values on one chunk, name -> one entry per episode of the chunk (None for
-    NULL). ``only`` (E,) restricts the work to some of the chunk's episodes (the others get None)."""
+    NULL). ``only`` (E,) restricts the work to some of the chunk's episodes (the others get None).
+    ``cache`` holds what the chunk's metrics share (float64 copies, Frames and their derivatives)."""
     out: dict[str, list] = {}
-    cache: dict = {}
+    cache = {} if cache is None else cache
     for m in metrics:
         frames, usable = frames_for(chunk, m.args, options, constants, cache, only)
         values = m.kernel(frames) if frames is not None else np.empty((0,))

@@ -167,13 +167,14 @@ class PythonPass:
         return ids, columns
 
     def compute(self, chunk, everyone, dirty_only, dirty, constants, with_moments) -> dict[str, list]:
-        out = kernels.run_metrics(chunk, everyone, self.options, constants) if everyone else {}
+        shared: dict = {}  # float64 copies and Frames, for every metric of this chunk
+        out = kernels.run_metrics(chunk, everyone, self.options, constants, cache=shared) if everyone else {}
         if dirty_only or with_moments:
             only = np.isin(chunk.ids, list(dirty))
             if dirty_only:
-                out.update(kernels.run_metrics(chunk, dirty_only, self.options, constants, only))
+                out.update(kernels.run_metrics(chunk, dirty_only, self.options, constants, only, cache=shared))
             if with_moments:
-                for name, values in kernels.moments(chunk).items():
+                for name, values in kernels.moments(chunk, shared).items():
                     out[name] = [v if o else None for v, o in zip(values, only, strict=True)]
         return out
 

@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from calibra.adapters import lerobot_layout as layout
@@ -98,6 +97,8 @@ def write_corrupted(root: Path, out: Path, corruption: Corruption, files: list[P
         raise BadInput(out, "already exists; choose another --out or remove it")
     tmp = out.with_name(f".{out.name}.tmp")
     shutil.rmtree(tmp, ignore_errors=True)
+    import pyarrow.compute as pc  # here, not at the top: importing it costs every command 70 ms
+
     rng = np.random.default_rng(corruption.seed)
     lengths: dict[int, int] = {}
     try:
