@@ -40,7 +40,7 @@ if TYPE_CHECKING:
 STATE_KEY = "calibra.materialisation"
 SOURCE_KEY = "_source_key"
 # Decoded chunks kept between the two Python passes, so a cold audit reads the frames once.
-CACHE_BYTES = 192 * 2**20
+CACHE_BYTES = 64 * 2**20  # beyond, reading the frames again costs less than holding them
 # Threads computing Python metrics, one per core (at most four: beyond, DuckDB's reading is the limit).
 WORKERS = max(1, min(4, os.cpu_count() or 1))
 

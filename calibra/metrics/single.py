@@ -43,26 +43,19 @@ def compute(name: str, timestamps=None, action=None, state=None, fps: float | No
         one.constants = Constants(**ranges)
         value = np.asarray(m.kernel(one), dtype=np.float64)[0]
         return value if value.ndim else float(value)
-    return _sql(m, registry, t, action, state, fps, frame_index)
+    return _sql(m, registry, t, fps, frame_index)
 
 
-def _sql(m, registry, t, action, state, fps, frame_index):
+def _sql(m, registry, t, fps, frame_index):
     import duckdb
     import pyarrow as pa
 
     frames = np.arange(len(t)) if frame_index is None else np.asarray(frame_index)
 
-    def vectors(x):
-        if x is None:
-            return pa.array([None] * len(t), pa.list_(pa.float32()))
-        x = np.asarray(x, dtype=np.float32)
-        return pa.array(list(x[:, None] if x.ndim == 1 else x), pa.list_(pa.float32()))
-
     dt = np.r_[np.nan, np.diff(t)]
     table = pa.table({
         "episode_index": pa.array(np.zeros(len(t), dtype=np.int64)), "frame_index": pa.array(frames, pa.int64()),
-        "timestamp": pa.array(t), "action": vectors(action), "state": vectors(state),
-        "camera_timestamps": pa.array([None] * len(t), pa.list_(pa.float64())),
+        "timestamp": pa.array(t), "camera_timestamps": pa.array([None] * len(t), pa.list_(pa.float64())),
         "dt": pa.array(dt, mask=np.isnan(dt)), "period": pa.array(np.full(len(t), 1.0 / fps)),
     })
     con = duckdb.connect()

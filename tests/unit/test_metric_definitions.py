@@ -78,7 +78,7 @@ def test_lag_clipping_dead_dimensions_and_nan():
     assert metrics.compute_zero_variance_dims(dead) == 1
     broken = x.copy()
     broken[5, 0] = np.nan
-    assert metrics.compute("nan_count", action=broken) == 1
+    assert metrics.compute_nan_count(broken) == 1
 
 
 def test_entropy_bounds_and_grasps():
