@@ -83,8 +83,12 @@ def materialisation_line(m: dict, landing_reused: bool | None = None) -> str:
     reused = len(m["reused_columns"])
     total = reused + len(m["recomputed_columns"])
     parts = [f"metric columns reused {reused}/{total}"]
-    if m["recomputed_columns"]:
-        parts.append(f"recomputed {', '.join(m['recomputed_columns'])}")
+    by_reason: dict[str, list[str]] = {}
+    for name in m["recomputed_columns"]:
+        by_reason.setdefault(m.get("reasons", {}).get(name, ""), []).append(name)
+    for reason, names in by_reason.items():
+        what = f"all {len(names)}" if len(names) == total else ", ".join(names)
+        parts.append(f"computed {what}" + (f" ({reason})" if reason else ""))
     parts.append(f"episodes computed {m['computed_episodes']}, reused {m['reused_episodes']}")
     if m.get("dropped_episodes"):
         parts.append(f"dropped {m['dropped_episodes']}")

@@ -200,6 +200,9 @@ def markdown(macros: dict[str, Macro] | None = None) -> str:
              "Generated from the headers in `macros/` by `python -m calibra.engine.macros > docs/metrics.md`;",
              "a test fails when this file is out of date. Every metric is per episode; `dataset_metrics` holds",
              "each one's mean over episodes with a 95% bootstrap interval (1,000 resamples of episodes).", "",
+             "Each metric is one file in `macros/<analyzer>/` (the last column links it): a DuckDB macro",
+             "(`.sql`), or, where SQL over vectors is slow or cannot say it, a Python function carrying",
+             "this header in its `@metric` decorator (`.py`), run on the frames DuckDB streams flat.", "",
              "Velocities are first differences of the action vector over the measured frame intervals.",
              "Frames slower than 5% of the episode's 95th-percentile speed are not moving. Gripper",
              "dimensions are those whose feature name contains \"gripper\", or `--gripper-dims`.", ""]
@@ -208,10 +211,13 @@ def markdown(macros: dict[str, Macro] | None = None) -> str:
         if not group:
             continue
         lines += [f"## {analyzer.replace('_', ' ')}", "",
-                  "| metric | v | unit | better | definition | citation |", "| --- | --- | --- | --- | --- | --- |"]
+                  "| metric | v | unit | better | definition | citation | file |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
         for m in group:
+            file = f"{m.analyzer}/{m.path.name}"
             lines.append(f"| `{m.name}` | {m.version} | {m.unit} | {m.better} | "
-                         f"{m.description.replace('|', '/')} | {m.citation.replace('|', '/')} |")
+                         f"{m.description.replace('|', '/')} | {m.citation.replace('|', '/')} | "
+                         f"[{m.path.suffix[1:]}](../macros/{file}) |")
         lines.append("")
     return "\n".join(lines)
 
