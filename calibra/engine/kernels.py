@@ -60,95 +60,117 @@ class Chunk:
         return self.t.nbytes + sum(v.nbytes for v in self.values.values() if v is not None)
 
 
-def _vectors(column: pa.ChunkedArray | pa.Array, seg: np.ndarray, n: int) -> tuple[np.ndarray | None, np.ndarray]:
-    """(N, D) values of a list column, and which episodes are usable: every frame present and of
-    the column's most common width D (a frame of another width or a NULL frame makes its episode
-    unusable, as does a column of no vectors at all)."""
-    arr = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
-    if isinstance(arr, pa.ChunkedArray):  # combine_chunks of a ChunkedArray of lists
-        arr = arr.chunk(0) if arr.num_chunks else pa.array([], arr.type)
-    if pa.types.is_null(arr.type) or len(arr) == 0:
-        return None, np.zeros(n, dtype=bool)
-    present = arr.is_valid().to_numpy(zero_copy_only=False)
-    offsets = arr.offsets.to_numpy()
+def _rows(column: pa.Array, width: int | None) -> tuple[np.ndarray | None, np.ndarray, int | None]:
+    """(N, D) values of one batch's list column (zero-copy where every frame has the width), which
+    rows are usable (present and of the width), and the width: the one given, else the batch's
+    most common. A NULL frame or one of another width is unusable; so is a column of no vectors."""
+    n = len(column)
+    if pa.types.is_null(column.type) or n == 0 or column.null_count == n:
+        return None, np.zeros(n, dtype=bool), width
+    offsets = column.offsets.to_numpy()
     widths = np.diff(offsets)
-    width = int(np.bincount(widths[present]).argmax()) if present.any() else 0
+    present = column.is_valid().to_numpy(zero_copy_only=False) if column.null_count else np.ones(n, dtype=bool)
+    if width is None:
+        width = int(np.bincount(widths[present]).argmax())
     if width == 0:
-        return None, np.zeros(n, dtype=bool)
+        return None, np.zeros(n, dtype=bool), width
     good = present & (widths == width)
-    ok = sg.reduce(np.minimum, good.astype(float), seg, n, 1.0) > 0
-    flat = arr.values.to_numpy(zero_copy_only=False)
-    if good.all() and offsets[0] == 0 and flat.size == width * len(arr):
-        return flat.reshape(-1, width), ok
-    x = np.full((len(arr), width), np.nan, dtype=flat.dtype if flat.dtype.kind == "f" else np.float64)
+    flat = column.values.to_numpy(zero_copy_only=False)
+    if good.all() and flat.size == width * n + offsets[0]:
+        return flat[offsets[0]:].reshape(-1, width), good, width
+    x = np.full((n, width), np.nan, dtype=flat.dtype if flat.dtype.kind == "f" else np.float64)
     rows = np.flatnonzero(good)
     x[rows] = flat[offsets[rows][:, None] + np.arange(width)]
-    return x, ok
+    return x, good, width
 
 
-def _chunk(table: pa.Table, roles: tuple[str, ...]) -> Chunk:
-    ep = table["episode_index"].to_numpy()
-    starts = np.r_[True, ep[1:] != ep[:-1]] if ep.size else np.zeros(0, dtype=bool)
-    seg = np.cumsum(starts) - 1
-    n = int(starts.sum())
-    values, ok = {}, {}
-    for role in ROLES:
-        if role in roles:
-            values[role], ok[role] = _vectors(table[role], seg, n)
-        else:
-            values[role], ok[role] = None, np.zeros(n, dtype=bool)
-    t = table["timestamp"].to_numpy(zero_copy_only=False).astype(np.float64)
-    return Chunk(ep[starts], seg, t, values, ok)
+@dataclass
+class _Frames:
+    """Rows read so far and not yet given out: numpy columns, cut at episode boundaries."""
+
+    ep: np.ndarray
+    t: np.ndarray
+    values: dict[str, np.ndarray | None]
+    good: dict[str, np.ndarray]
+
+    @staticmethod
+    def concat(pieces: list[_Frames]) -> _Frames:
+        if len(pieces) == 1:
+            return pieces[0]
+
+        def join(arrays):
+            return None if any(a is None for a in arrays) else np.concatenate(arrays)
+        return _Frames(join([p.ep for p in pieces]), join([p.t for p in pieces]),
+                       {r: join([p.values[r] for p in pieces]) for r in ROLES},
+                       {r: join([p.good[r] for p in pieces]) for r in ROLES})
+
+    def cut(self, a: int, b: int) -> _Frames:
+        return _Frames(self.ep[a:b], self.t[a:b], {r: None if v is None else v[a:b] for r, v in self.values.items()},
+                       {r: g[a:b] for r, g in self.good.items()})
+
+    def chunk(self) -> Chunk:
+        ep = self.ep
+        starts = np.flatnonzero(np.r_[True, ep[1:] != ep[:-1]])
+        seg = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, ep.size]))
+        ok = {r: (sg.reduce(np.minimum, g.astype(np.float64), seg, starts.size, 1.0) > 0) if self.values[r] is not None
+              else np.zeros(starts.size, dtype=bool) for r, g in self.good.items()}
+        return Chunk(ep[starts], seg, self.t, self.values, ok)
 
 
-def _check_order(ep: np.ndarray, frame: np.ndarray, last: tuple[int, int] | None, seen: set) -> None:
-    if ep.size == 0:
-        return
-    if last is not None:
-        ep, frame = np.r_[last[0], ep], np.r_[last[1], frame]
-    step_ep = np.diff(ep)
-    if (step_ep < 0).any() or ((step_ep == 0) & (np.diff(frame) < 0)).any():
-        raise Unordered
-    firsts = ep[np.r_[True, step_ep != 0]]
-    if last is not None:
-        firsts = firsts[1:]
-    if seen.intersection(firsts.tolist()):
-        raise Unordered  # an episode met again after another one
-    seen.update(firsts.tolist())
+def _in_order(ep: np.ndarray, frame: np.ndarray, last: tuple[int, int] | None) -> bool:
+    """Episodes non-decreasing and frames non-decreasing within each: then no episode comes back."""
+    if last is not None and (ep[0] < last[0] or (ep[0] == last[0] and frame[0] < last[1])):
+        return False
+    step = ep[1:] - ep[:-1]
+    return bool((step >= 0).all() and ((step != 0) | (frame[1:] >= frame[:-1])).all())
+
+
+# Rows per batch DuckDB hands over: several chunks' worth, so a batch's overhead is paid rarely.
+BATCH_ROWS = 131072
 
 
 def read_chunks(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes: list[int] | None,
                 ordered: bool = False, chunk_frames: int = CHUNK_FRAMES) -> Iterator[Chunk]:
-    """Chunks of whole episodes from the ``steps`` view; raises Unordered (before or after some
-    chunks) when the rows are not episode by episode in frame order and ``ordered`` is False."""
+    """Chunks of about ``chunk_frames`` frames of whole episodes from the ``steps`` view; raises
+    Unordered (before or after some chunks) when the rows are not episode by episode in frame
+    order and ``ordered`` is False."""
     sql = sqlfiles.render("frames", action="action" in roles, state="state" in roles,
                           filtered=episodes is not None, ordered=ordered)
     relation = con.sql(sql, params={"episodes": episodes}) if episodes is not None else con.sql(sql)
-    batches = relation.to_arrow_reader(chunk_frames)
-    pending: list[pa.RecordBatch] = []
-    pending_rows, last, seen = 0, None, set()
-    for batch in batches:
+    pieces: list[_Frames] = []
+    rows, last, widths = 0, None, {r: None for r in ROLES}
+    for batch in relation.to_arrow_reader(max(BATCH_ROWS, chunk_frames)):
         if batch.num_rows == 0:
             continue
-        ep = batch.column("episode_index").to_numpy()
-        if not ordered:
-            _check_order(ep, batch.column("frame_index").to_numpy(), last, seen)
-        last = (int(ep[-1]), int(batch.column("frame_index")[batch.num_rows - 1].as_py()))
-        pending.append(batch)
-        pending_rows += batch.num_rows
-        if pending_rows < chunk_frames:
-            continue
-        # Cut before the last episode of what is pending: it may go on in the next batch.
-        table = pa.Table.from_batches(pending)
-        episode = table["episode_index"].to_numpy()
-        cut = int(np.searchsorted(episode, episode[-1], side="left"))
-        if cut == 0:
-            continue  # one episode longer than a chunk: keep gathering it
-        yield _chunk(table.slice(0, cut), roles)
-        rest = table.slice(cut)
-        pending, pending_rows = rest.to_batches(), rest.num_rows
-    if pending_rows:
-        yield _chunk(pa.Table.from_batches(pending), roles)
+        ep, frame = batch.column("episode_index").to_numpy(), batch.column("frame_index").to_numpy()
+        if not ordered and not _in_order(ep, frame, last):
+            raise Unordered
+        last = (int(ep[-1]), int(frame[-1]))
+        values, good = {}, {}
+        for role in ROLES:
+            if role in roles:
+                values[role], good[role], widths[role] = _rows(batch.column(role), widths[role])
+            else:
+                values[role], good[role] = None, np.zeros(batch.num_rows, dtype=bool)
+        t = batch.column("timestamp").to_numpy(zero_copy_only=False).astype(np.float64)
+        pieces.append(_Frames(ep, t, values, good))
+        rows += batch.num_rows
+        if rows < chunk_frames:
+            continue  # DuckDB hands over a file at a time: gather until a chunk's worth
+        pending = _Frames.concat(pieces)
+        # Cut at the episode start nearest each multiple of chunk_frames; keep the last episode
+        # back, it may go on in the next batch.
+        starts = np.flatnonzero(np.r_[True, pending.ep[1:] != pending.ep[:-1]])
+        tail = int(starts[-1])
+        cuts = starts[np.searchsorted(starts, np.arange(chunk_frames, tail + 1, chunk_frames))]
+        begin = 0
+        for cut in [*np.unique(cuts).tolist(), tail]:
+            if cut > begin:
+                yield pending.cut(begin, cut).chunk()
+                begin = cut
+        pieces, rows = [pending.cut(begin, len(pending.ep))], len(pending.ep) - begin
+    if rows:
+        yield _Frames.concat(pieces).chunk()
 
 
 def frames_for(chunk: Chunk, needs: tuple[str, ...], options: Options, constants: Constants,
@@ -178,10 +200,40 @@ def frames_for(chunk: Chunk, needs: tuple[str, ...], options: Options, constants
     return cache[key], usable
 
 
-def moments(chunk: Chunk, cache: dict | None = None) -> dict[str, list]:
+@dataclass
+class Column:
+    """One chunk's values of a metric: (E,) or (E, k) float64, and which episodes hold one."""
+
+    values: np.ndarray
+    valid: np.ndarray
+    strict: bool = True  # a value that is not finite is NULL (a metric); else kept (the moments)
+
+    def masked(self, keep: np.ndarray) -> Column:
+        return Column(self.values, self.valid & keep, self.strict)
+
+    @staticmethod
+    def to_arrow(parts: list[Column], vector: bool) -> pa.Array:
+        """The parts end to end as one Arrow column: NULL where not valid or not finite."""
+        if not vector:
+            values = np.concatenate([p.values.reshape(-1) for p in parts]) if parts else np.empty(0)
+            valid = np.concatenate([p.valid & (np.isfinite(p.values.reshape(-1)) | (not p.strict))
+                                    for p in parts]) if parts else np.empty(0, dtype=bool)
+            return pa.array(values, pa.float64(), mask=~valid)
+        arrays = []
+        for p in parts:
+            rows = p.values.reshape(len(p.valid), -1)
+            valid = p.valid & np.all(np.isfinite(rows), axis=1) if p.strict else p.valid
+            width = rows.shape[1]
+            offsets = pa.array(np.arange(len(valid) + 1, dtype=np.int32) * width)
+            arrays.append(pa.ListArray.from_arrays(offsets, pa.array(rows.reshape(-1), pa.float64()),
+                                                   mask=pa.array(~valid)))
+        return pa.concat_arrays(arrays) if arrays else pa.array([], pa.list_(pa.float64()))
+
+
+def moments(chunk: Chunk, cache: dict | None = None) -> dict[str, Column]:
     """Per episode and dimension of each role: finite count, min, max, mean and the sum of squared
-    deviations from that mean (Chan et al.'s pairwise-combinable form), as list rows. ``cache``
-    is run_metrics' (its float64 copies are reused)."""
+    deviations from that mean (Chan et al.'s pairwise-combinable form). ``cache`` is
+    run_metrics' (its float64 copies are reused)."""
     out = {}
     n = chunk.ids.size
     full = (cache or {}).get("float64", {})
@@ -189,7 +241,7 @@ def moments(chunk: Chunk, cache: dict | None = None) -> dict[str, list]:
         x = chunk.values[role]
         if x is None:
             for m in MOMENTS:
-                out[moment_column(role, m)] = [None] * n
+                out[moment_column(role, m)] = Column(np.full((n, 0), np.nan), np.zeros(n, dtype=bool), strict=False)
             continue
         x = full[role] if role in full else x.astype(np.float64)
         finite = np.isfinite(x)
@@ -202,36 +254,28 @@ def moments(chunk: Chunk, cache: dict | None = None) -> dict[str, list]:
             m2 = sg.total(deviation if every else np.where(finite, deviation, 0.0), chunk.seg, n)
         low = sg.reduce(np.fmin, x if every else np.where(finite, x, np.inf), chunk.seg, n)
         high = sg.reduce(np.fmax, x if every else np.where(finite, x, -np.inf), chunk.seg, n)
-        for m, v in zip(MOMENTS, (count, low, high, mean, m2), strict=True):
-            rows = v.tolist()
-            out[moment_column(role, m)] = [r if chunk.ok[role][i] else None for i, r in enumerate(rows)]
+        for m, v in zip(MOMENTS, (count, low, high, mean, m2), strict=True):  # inf / NaN: no finite value
+            out[moment_column(role, m)] = Column(v, chunk.ok[role].copy(), strict=False)
     return out
 
 
-def _column(values: np.ndarray, usable: np.ndarray, vector: bool) -> list:
-    """One metric's per-episode values back onto every episode of the chunk: NULL where the
-    episode was unusable or the value is not finite."""
-    out: list = [None] * usable.size
-    rows = np.flatnonzero(usable)
+def _column(values: np.ndarray, usable: np.ndarray, vector: bool) -> Column:
+    """One metric's values on its usable episodes, back onto every episode of the chunk."""
     values = np.asarray(values, dtype=np.float64)
-    if vector:
-        finite = np.all(np.isfinite(values.reshape(len(rows), -1)), axis=1) if len(rows) else []
-        for i, row in enumerate(rows):
-            if finite[i]:
-                out[row] = values[i].tolist()
-    else:
-        for i, row in enumerate(rows):
-            if np.isfinite(values[i]):
-                out[row] = float(values[i])
-    return out
+    rows = np.flatnonzero(usable)
+    width = values.reshape(len(rows), -1).shape[1] if vector and len(rows) else (0 if vector else None)
+    full = np.full((usable.size, width) if vector else usable.size, np.nan)
+    if len(rows):
+        full[rows] = values.reshape(len(rows), -1) if vector else values
+    return Column(full, usable.copy())
 
 
 def run_metrics(chunk: Chunk, metrics: list[Macro], options: Options, constants: Constants,
-                only: np.ndarray | None = None, cache: dict | None = None) -> dict[str, list]:
-    """Every metric's values on one chunk, name -> one entry per episode of the chunk (None for
-    NULL). ``only`` (E,) restricts the work to some of the chunk's episodes (the others get None).
+                only: np.ndarray | None = None, cache: dict | None = None) -> dict[str, Column]:
+    """Every metric's values on one chunk, name -> a Column over every episode of the chunk.
+    ``only`` (E,) restricts the work to some of the chunk's episodes (the others get NULL).
     ``cache`` holds what the chunk's metrics share (float64 copies, Frames and their derivatives)."""
-    out: dict[str, list] = {}
+    out: dict[str, Column] = {}
     cache = {} if cache is None else cache
     for m in metrics:
         frames, usable = frames_for(chunk, m.args, options, constants, cache, only)

@@ -94,15 +94,18 @@ def _table_type(m: Macro) -> pa.DataType:
 
 def _python_frame(ids: list[int], columns: dict[str, list], metrics: list[Macro],
                   moments: bool = False) -> pl.DataFrame:
-    """Per-episode results as a table with a column for every metric (and the moments)."""
+    """Per-episode results (each a list of kernels.Column, chunk by chunk) as a table with a
+    column for every metric (and the moments)."""
     import polars as pl
 
-    types = {m.name: _table_type(m) for m in metrics}
+    vector = {m.name: m.table == "episode_features" for m in metrics}
     if moments:
-        types.update({name: pa.list_(pa.float64()) for name in kernels.MOMENT_COLUMNS})
+        vector.update({name: True for name in kernels.MOMENT_COLUMNS})
     arrays = {"episode_index": pa.array(ids, pa.int64())}
-    for name, kind in types.items():
-        arrays[name] = pa.array(columns.get(name, [None] * len(ids)), kind)
+    for name, is_vector in vector.items():
+        parts = columns.get(name) or [kernels.Column(np.full((len(ids), 0) if is_vector else len(ids), np.nan),
+                                                     np.zeros(len(ids), dtype=bool))]
+        arrays[name] = kernels.Column.to_arrow(parts, is_vector)
     return pl.from_arrow(pa.table(arrays))
 
 
@@ -147,8 +150,8 @@ class PythonPass:
         def collect(future_and_chunk):
             future, chunk = future_and_chunk
             ids.extend(chunk.ids.tolist())
-            for name, values in future.result().items():
-                columns.setdefault(name, []).extend(values)
+            for name, column in future.result().items():
+                columns.setdefault(name, []).append(column)
 
         with ThreadPoolExecutor(max_workers=WORKERS) as pool:
             for chunk in self.chunks(episodes) if chunks is None else chunks:
@@ -166,7 +169,7 @@ class PythonPass:
                 collect(in_flight.popleft())
         return ids, columns
 
-    def compute(self, chunk, everyone, dirty_only, dirty, constants, with_moments) -> dict[str, list]:
+    def compute(self, chunk, everyone, dirty_only, dirty, constants, with_moments) -> dict[str, kernels.Column]:
         shared: dict = {}  # float64 copies and Frames, for every metric of this chunk
         out = kernels.run_metrics(chunk, everyone, self.options, constants, cache=shared) if everyone else {}
         if dirty_only or with_moments:
@@ -174,8 +177,8 @@ class PythonPass:
             if dirty_only:
                 out.update(kernels.run_metrics(chunk, dirty_only, self.options, constants, only, cache=shared))
             if with_moments:
-                for name, values in kernels.moments(chunk, shared).items():
-                    out[name] = [v if o else None for v, o in zip(values, only, strict=True)]
+                for name, column in kernels.moments(chunk, shared).items():
+                    out[name] = column.masked(only)
         return out
 
 
@@ -327,15 +330,25 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
     options = options_of(info)
     runner = PythonPass(con, kernels.ROLES, options)  # both roles always: the moments need them
     absolute = [m for m in python if not m.relative]
+    relative = [m for m in python if m.relative]
     stale, fresh = split(absolute, False)
     read_all = bool(stale) or previous is None
+    # Where every episode is read anyway, the relative metrics run in the same pass over the ranges
+    # the dataset is expected to have (the last run's, else meta/stats.json's); kept only if the
+    # measured ranges turn out the same, bit for bit (else they run again over a second read).
+    guess = _expected_ranges(state, info) if read_all and relative else None
+    if guess is not None:
+        runner.kept = None  # nothing to keep for a second pass, unless the guess proves wrong
+    speculative = None
     if stale or dirty:
         if on_step:
             on_step(f"frames: computing {', '.join(m.name for m in stale) or f'{len(dirty)} new or changed episodes'}")
-        ids, columns = runner.run(None if read_all else dirty, stale, fresh, set(dirty), Constants(), True)
+        ids, columns = runner.run(None if read_all else dirty, stale + (relative if guess else []), fresh,
+                                  set(dirty), guess or Constants(), True)
         new = _python_frame(ids, columns, python, moments=True)
         report.passes += 1
         merge(new, [m.name for m in stale], [m.name for m in fresh] + kernels.MOMENT_COLUMNS)
+        speculative = new if guess else None
     else:
         runner.kept = None
         merge(None, [], [m.name for m in fresh] + kernels.MOMENT_COLUMNS)
@@ -349,13 +362,13 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
                                             "state_low", "state_high")])
     dataset_changed = bool(dirty or dropped) or state.get("constants") != ranges_key
 
-    relative = [m for m in python if m.relative]
     stale_rel, fresh_rel = split(relative, dataset_changed)
-    if stale_rel:
+    k = _constants(dataset)
+    if stale_rel and speculative is not None and _same_ranges(guess, k):
+        merge(speculative, [m.name for m in stale_rel], [])
+    elif stale_rel:
         if on_step:
             on_step(f"frames: computing {', '.join(m.name for m in stale_rel)} over the dataset's ranges")
-        k = Constants(*(None if dataset[f"{r}_{e}"] is None else np.asarray(dataset[f"{r}_{e}"])
-                        for r in kernels.ROLES for e in ("low", "high")))
         if runner.kept is not None and read_all:
             kept, runner.kept = runner.kept, None
             ids, columns = runner.run(None, stale_rel, [], set(), k, False, chunks=kept)
@@ -373,8 +386,34 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
     changed = bool(report.recomputed_columns or dirty or dropped or previous is None)
     if changed:
         ws.write_parquet(path, table.sort("episode_index").to_arrow(), {STATE_KEY: {
-            "keys": {m.name: m.key for m in macros.values()}, "context": context, "constants": ranges_key}})
+            "keys": {m.name: m.key for m in macros.values()}, "context": context, "constants": ranges_key,
+            "ranges": {f"{r}_{e}": dataset[f"{r}_{e}"] for r in kernels.ROLES for e in ("low", "high")}}})
     return table, dataset, changed
+
+
+def _constants(ranges: dict) -> Constants:
+    return Constants(*(None if ranges.get(f"{r}_{e}") is None else np.asarray(ranges[f"{r}_{e}"], dtype=np.float64)
+                       for r in kernels.ROLES for e in ("low", "high")))
+
+
+def _same_ranges(a: Constants, b: Constants) -> bool:
+    pairs = [(a.action_low, b.action_low), (a.action_high, b.action_high),
+             (a.state_low, b.state_low), (a.state_high, b.state_high)]
+    return all((x is None and y is None) or (x is not None and y is not None and np.array_equal(x, y))
+               for x, y in pairs)
+
+
+def _expected_ranges(state: dict, info: dict) -> Constants | None:
+    """The ranges the dataset should have: the last materialisation's, else its meta/stats.json."""
+    if state.get("ranges"):
+        return _constants(state["ranges"])
+    declared = (info.get("declared") or {}).get("stats") or {}
+    ranges = {}
+    for role in kernels.ROLES:
+        stats = declared.get(role) or {}
+        if stats.get("min") is not None and stats.get("max") is not None:
+            ranges[f"{role}_low"], ranges[f"{role}_high"] = stats["min"], stats["max"]
+    return _constants(ranges) if ranges else None
 
 
 def _nullable(values) -> pa.Array:

@@ -16,18 +16,31 @@ NEAR_DUPLICATE_RMS = 0.05
 FEATURE = "action_signature"
 
 
+def _matrix(column: pa.Array) -> np.ndarray:
+    """A list column as an (episodes, width) matrix: NaN rows where NULL or of another width."""
+    if len(column) == 0:
+        return np.empty((0, 0))
+    lengths = np.diff(column.offsets.to_numpy())
+    valid = column.is_valid().to_numpy(zero_copy_only=False)
+    width = int(lengths[valid].max(initial=0))
+    matrix = np.full((len(column), width), np.nan)
+    good = valid & (lengths == width)
+    if width and good.any():
+        flat = column.flatten().to_numpy(zero_copy_only=False)
+        starts = column.offsets.to_numpy()[:-1] - column.offsets.to_numpy()[0]
+        rows = np.flatnonzero(good)
+        matrix[rows] = flat[starts[rows][:, None] + np.arange(width)]
+    return matrix
+
+
 def write_pairs(folder: Path) -> None:
     """Write near_duplicates.parquet and episode_neighbours.parquet from the signature feature."""
     path = folder / ws.EPISODE_METRICS_PARQUET
     has_feature = FEATURE in pq.read_schema(path).names  # absent when its macro is not loaded
     features = pq.read_table(path, columns=["episode_index", FEATURE] if has_feature else ["episode_index"])
-    ids = np.asarray(features["episode_index"].to_pylist())
-    rows = features[FEATURE].to_pylist() if has_feature else [None] * len(ids)
-    width = max((len(r) for r in rows if r is not None), default=0)
-    matrix = np.full((len(rows), width), np.nan)
-    for i, r in enumerate(rows):
-        if r is not None and len(r) == width:
-            matrix[i] = r
+    ids = features["episode_index"].to_numpy()
+    matrix = _matrix(features[FEATURE].combine_chunks()) if has_feature else np.empty((len(ids), 0))
+    width = matrix.shape[1]
     pairs = near_duplicate_pairs(matrix, NEAR_DUPLICATE_RMS) if width else []
     ws.write_parquet(folder / ws.NEAR_DUPLICATES_PARQUET, pa.table({
         "episode_a": pa.array([int(ids[i]) for i, _, _ in pairs], pa.int64()),
@@ -35,7 +48,7 @@ def write_pairs(folder: Path) -> None:
         "distance": pa.array([d for _, _, d in pairs], pa.float64()),
         "threshold": pa.array([NEAR_DUPLICATE_RMS] * len(pairs), pa.float64()),
     }))
-    nearest = nearest_neighbour_distances(matrix) if width else np.full(len(rows), np.nan)
+    nearest = nearest_neighbour_distances(matrix) if width else np.full(len(ids), np.nan)
     ws.write_parquet(folder / ws.EPISODE_NEIGHBOURS_PARQUET, pa.table({
         "episode_index": pa.array(ids.tolist(), pa.int64()),
         "nearest_distance": pa.array([None if not np.isfinite(d) else float(d) for d in nearest], pa.float64()),

@@ -21,6 +21,25 @@ def standardise_signatures(signatures, points: int = SIGNATURE_POINTS) -> np.nda
     return ((cube - mean) / np.where(std > 0, std, 1.0)).reshape(n, width)
 
 
+BRUTE_FORCE_MAX = 20000
+BLOCK = 1024
+
+
+def _pairs_within(x: np.ndarray, radius: float) -> list[tuple[int, int]]:
+    """Pairs (i, j), i < j, of rows of ``x`` no farther apart than ``radius`` (a hair more, never
+    less: the squared-norm expansion rounds; candidates are checked exactly afterwards)."""
+    squared = np.einsum("ij,ij->i", x, x)
+    limit = radius * radius * (1 + 1e-9) + 1e-12
+    out = []
+    for start in range(0, x.shape[0], BLOCK):
+        block = squared[start: start + BLOCK, None] + squared[None, :] - 2 * x[start: start + BLOCK] @ x.T
+        rows, cols = np.nonzero(block <= limit)
+        rows = rows + start
+        keep = cols > rows
+        out += list(zip(rows[keep].tolist(), cols[keep].tolist(), strict=True))
+    return sorted(out)
+
+
 def _rms_space(signatures, points):
     z = standardise_signatures(signatures, points)
     keep = np.flatnonzero(np.all(np.isfinite(z), axis=1))
@@ -32,26 +51,29 @@ def near_duplicate_pairs(signatures: np.ndarray, threshold: float,
     """Pairs (i, j, distance), i < j, of episodes whose standardised signatures differ by less
     than ``threshold`` RMS.
 
-    Candidates come from a k-d tree on at most 16 principal components (projected distances never
-    exceed true ones, so no pair is missed), then each is checked on the full vectors.
+    Candidates are the pairs within the threshold on at most 16 principal components (projected
+    distances never exceed true ones, so no pair is missed), found by blocked distance matrices up
+    to BRUTE_FORCE_MAX episodes and by a k-d tree beyond; each is then checked on the full vectors.
     """
-    from scipy.spatial import cKDTree
-
     z, index, scale = _rms_space(signatures, points)
     if z.shape[0] < 2:
         return []
     k = min(16, z.shape[0], z.shape[1])
     _, _, vt = np.linalg.svd(z - z.mean(axis=0), full_matrices=False)
     projected = z @ vt[:k].T
+    radius = threshold * scale
+    if z.shape[0] <= BRUTE_FORCE_MAX:
+        candidates = _pairs_within(projected, radius)
+    else:
+        from scipy.spatial import cKDTree  # here: importing scipy.spatial costs 0.3 s and 65 MB
+
+        candidates = sorted(cKDTree(projected).query_pairs(radius))
     pairs = []
-    for i, j in sorted(cKDTree(projected).query_pairs(threshold * scale)):
+    for i, j in candidates:
         d = float(np.linalg.norm(z[i] - z[j]) / scale)
         if d < threshold:
             pairs.append((int(index[i]), int(index[j]), d))
     return pairs
-
-
-BRUTE_FORCE_MAX = 20000
 
 
 def nearest_neighbour_distances(signatures: np.ndarray, points: int = SIGNATURE_POINTS) -> np.ndarray:
