@@ -1,5 +1,6 @@
 """The calibra command: every command composed into one typer app."""
 
+import ctypes
 import sys
 from typing import Annotated
 
@@ -63,8 +64,21 @@ def _with_default_command(argv: list[str]) -> list[str]:
 _USAGE_ERROR = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
 
 
+def _tune_malloc() -> None:
+    """Let glibc keep freed memory for reuse instead of returning it at once: the metrics allocate
+    and free many temporaries of a few MB, and each fresh page is a fault (about 0.5 s of a cold
+    audit of a million frames). Only the command does this; importing calibra changes nothing."""
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+    except OSError:
+        return  # not glibc
+    libc.mallopt(-3, 64 << 20)  # M_MMAP_THRESHOLD: blocks under 64 MB come from the heap
+    libc.mallopt(-1, 128 << 20)  # M_TRIM_THRESHOLD: keep up to 128 MB free before trimming
+
+
 def run() -> None:
     """The console-script entry point. Usage errors exit 3, as bad input: 1 and 2 are verdicts."""
+    _tune_malloc()
     try:
         code = app(args=_with_default_command(sys.argv[1:]), prog_name="calibra", standalone_mode=False)
     except _USAGE_ERROR as exc:

@@ -185,12 +185,20 @@ def scan(root: Path | None = None) -> dict[str, Macro]:
     """name -> the highest-version macro of that name under ``root`` (default: $CALIBRA_MACROS,
     else the shipped macros/)."""
     root = Path(root or os.environ.get(MACROS_ENV) or data_dir("macros"))
-    latest: dict[str, Macro] = {}
-    for path in sorted([*root.glob("*/*.sql"), *root.glob("*/*.py")]):
-        for macro in [parse(path)] if path.suffix == ".sql" else parse_python(path):
-            if macro.name not in latest or macro.version > latest[macro.name].version:
-                latest[macro.name] = macro
-    return dict(sorted(latest.items(), key=lambda kv: (ANALYZERS.index(kv[1].analyzer), kv[0])))
+    paths = sorted([*root.glob("*/*.sql"), *root.glob("*/*.py")])
+    # Scanning parses and hashes every file: remember the result while no file changes.
+    key = (str(root), tuple((str(p), p.stat().st_mtime_ns, p.stat().st_size) for p in paths))
+    if key not in _SCANNED:
+        latest: dict[str, Macro] = {}
+        for path in paths:
+            for macro in [parse(path)] if path.suffix == ".sql" else parse_python(path):
+                if macro.name not in latest or macro.version > latest[macro.name].version:
+                    latest[macro.name] = macro
+        _SCANNED[key] = dict(sorted(latest.items(), key=lambda kv: (ANALYZERS.index(kv[1].analyzer), kv[0])))
+    return dict(_SCANNED[key])
+
+
+_SCANNED: dict[tuple, dict[str, Macro]] = {}
 
 
 def markdown(macros: dict[str, Macro] | None = None) -> str:
