@@ -140,9 +140,10 @@ class PythonPass:
             chunks=None) -> tuple[list[int], dict[str, list]]:
         """``everyone`` on every episode read, ``dirty_only`` (and the moments) on ``dirty`` ones.
 
-        Chunks are computed on a few threads while DuckDB reads the next ones: numpy releases the
-        GIL in its array loops, so the cores share the work; at most two chunks per thread are
-        in flight, which bounds the memory.
+        Chunks are computed on a few threads while DuckDB reads the next ones. numpy releases the
+        GIL only inside its larger loops, so on chunk-sized arrays this gains little (3% on the
+        2-core benchmark machine) but never costs; at most two chunks per thread are in flight,
+        which bounds the memory.
         """
         ids, columns = [], {}
         in_flight: deque = deque()

@@ -154,3 +154,39 @@ def test_notebook_sees_the_same_tables_as_the_cli(make_dataset):
     assert con.sql("SELECT * FROM episode_metrics ORDER BY episode_index").fetchall() == expected
     # The macros live in the database file too, so a notebook can call them.
     assert con.execute("SELECT jitter_cv(dt) > 0 FROM step_intervals").fetchall() == [(True,)]
+
+
+def test_frames_out_of_order_are_read_sorted_with_the_same_values(tmp_path):
+    # The frames pass reads without ORDER BY and checks the order; rows that come episode 2, 0, 1
+    # (as from files listed out of episode order) make it read again sorted, with the same result.
+    import duckdb
+    import numpy as np
+    import pyarrow as pa
+
+    from calibra.engine import kernels
+    from calibra.engine.materialise import PythonPass
+    from calibra.metrics.frames import Constants, Options
+
+    rng = np.random.default_rng(0)
+    eps = []
+    for ep in (2, 0, 1):
+        a = np.cumsum(rng.normal(size=(50, 3)), axis=0).astype(np.float32)
+        eps.append(pa.table({"episode_index": pa.array([ep] * 50, pa.int64()),
+                             "frame_index": pa.array(np.arange(50), pa.int64()),
+                             "timestamp": pa.array(np.arange(50) / 10.0),
+                             "action": pa.array(list(a), pa.list_(pa.float32())),
+                             "state": pa.array(list(a), pa.list_(pa.float32()))}))
+    con = duckdb.connect()
+    con.register("rows", pa.concat_tables(eps))
+    con.execute("CREATE VIEW steps AS SELECT * FROM rows")
+    with pytest.raises(kernels.Unordered):
+        list(kernels.read_chunks(con, kernels.ROLES, None))
+    ldlj = [m for m in macros.scan().values() if m.name == "ldlj"]
+    ids, columns = PythonPass(con, kernels.ROLES, Options(fps=10.0)).run(None, ldlj, [], set(), Constants(), False)
+    assert ids == [0, 1, 2]
+    values = kernels.Column.to_arrow(columns["ldlj"], False).to_pylist()
+    by_episode = {ep: t for ep, t in zip((2, 0, 1), eps, strict=True)}
+    for ep, value in zip(ids, values, strict=True):
+        t = by_episode[ep]
+        v, tv = calibra.metrics.velocity(np.array(t["action"].to_pylist()), t["timestamp"].to_numpy())
+        assert value == pytest.approx(calibra.metrics.compute_ldlj(v, timestamps=tv))
