@@ -136,9 +136,10 @@ def engine_macros(scratch: Path) -> Path:
 
     folder = scratch / "engine_macros"
     for name in ENGINE_METRICS:
-        target = folder / f"{name}.sql"
+        source = next(data_dir("macros").glob(f"{name}.*"))  # a .sql macro or a .py metric
+        target = folder / source.relative_to(data_dir("macros"))
         target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(data_dir("macros") / f"{name}.sql", target)
+        shutil.copy(source, target)
     return folder
 
 

@@ -30,3 +30,23 @@ def entropy_batch(b: Batch, low, high, bins: int = BINS) -> np.ndarray:
     out = bits.mean(axis=1) if dims else np.full(n, np.nan)
     out[sg.counts(seg, n) == 0] = np.nan
     return out
+
+
+def dataset_range_entropy(values, low, high) -> np.ndarray:
+    """entropy_batch of a chunk's ``values`` Batch over the dataset's [low, high] (NaN per
+    episode where the ranges are unknown or of another width)."""
+    if low is None or len(low) != values.x.shape[1]:
+        return np.full(values.n, np.nan)
+    return entropy_batch(values, low, high)
+
+
+def episode_entropy(x, low=None, high=None) -> float:
+    """One episode's (T, D) or (T,) values: bits per dimension over [low, high], the episode's own
+    range where not given."""
+    x = np.asarray(x, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    if x.shape[0] == 0:
+        return float("nan")
+    low = np.nanmin(x, axis=0) if low is None else low
+    high = np.nanmax(x, axis=0) if high is None else high
+    return float(entropy_batch(Batch.one(x), low, high)[0])
