@@ -23,8 +23,9 @@ from calibra.engine.macros import Macro
 from calibra.metrics import segments as sg
 from calibra.metrics.frames import Constants, Frames, Options
 
-# Frames per chunk: large enough that numpy's per-call overhead vanishes, small enough that a
-# metric's float64 temporaries stay a few MB.
+# Frames per chunk: the fastest measured (every Python metric over 1M frames of 14-D actions and
+# states: 4.1 s of CPU at 16k, 4.3 s at 32k, 4.8 s at 4k, 5.4 s at 65k): a chunk's float64
+# temporaries, a few MB, stay in the CPU's caches, and numpy's per-call overhead is still small.
 CHUNK_FRAMES = 16384
 ROLES = ("action", "state")
 MOMENTS = ("count", "min", "max", "mean", "m2")
