@@ -55,6 +55,35 @@ class Chunk:
     t: np.ndarray
     values: dict[str, np.ndarray | None]
     ok: dict[str, np.ndarray]
+    frame: np.ndarray | None = None  # frame_index (N,)
+    extra: dict[str, pa.Array] | None = None  # other columns, as read (camera_timestamps)
+
+    @staticmethod
+    def join(chunks: list[Chunk]) -> Chunk:
+        """Consecutive chunks as one (the clock and the episode numbering; not the vectors)."""
+        if len(chunks) == 1:
+            return chunks[0]
+        offsets = np.cumsum([0] + [c.ids.size for c in chunks[:-1]])
+        extra = {name: pa.concat_arrays([c.extra[name] for c in chunks]) for name in (chunks[0].extra or {})}
+        return Chunk(np.concatenate([c.ids for c in chunks]),
+                     np.concatenate([c.seg + o for c, o in zip(chunks, offsets, strict=True)]),
+                     np.concatenate([c.t for c in chunks]), {r: None for r in ROLES},
+                     {r: np.zeros(0, dtype=bool) for r in ROLES}, np.concatenate([c.frame for c in chunks]), extra)
+
+    def clock(self, period: float) -> pa.Table:
+        """The chunk's rows as the step_intervals view has them: the SQL macros' input."""
+        n = self.t.size
+        first = np.r_[True, self.seg[1:] != self.seg[:-1]] if n else np.zeros(0, dtype=bool)
+        dt = np.r_[np.nan, np.diff(self.t)] if n else np.zeros(0)
+        cameras = (self.extra or {}).get("camera_timestamps")
+        return pa.table({
+            "episode_index": pa.array(self.ids[self.seg], pa.int64()),
+            "frame_index": pa.array(self.frame, pa.int64()),
+            "timestamp": pa.array(self.t, pa.float64()),
+            "camera_timestamps": cameras if cameras is not None else pa.nulls(n, pa.list_(pa.float64())),
+            "dt": pa.array(dt, pa.float64(), mask=first),  # NULL on each episode's first frame
+            "period": pa.array(np.full(n, period), pa.float64()),
+        })
 
     @property
     def nbytes(self) -> int:
@@ -93,6 +122,8 @@ class _Frames:
     t: np.ndarray
     values: dict[str, np.ndarray | None]
     good: dict[str, np.ndarray]
+    frame: np.ndarray
+    extra: dict[str, pa.Array]
 
     @staticmethod
     def concat(pieces: list[_Frames]) -> _Frames:
@@ -103,11 +134,14 @@ class _Frames:
             return None if any(a is None for a in arrays) else np.concatenate(arrays)
         return _Frames(join([p.ep for p in pieces]), join([p.t for p in pieces]),
                        {r: join([p.values[r] for p in pieces]) for r in ROLES},
-                       {r: join([p.good[r] for p in pieces]) for r in ROLES})
+                       {r: join([p.good[r] for p in pieces]) for r in ROLES},
+                       join([p.frame for p in pieces]),
+                       {c: pa.concat_arrays([p.extra[c] for p in pieces]) for c in pieces[0].extra})
 
     def cut(self, a: int, b: int) -> _Frames:
         return _Frames(self.ep[a:b], self.t[a:b], {r: None if v is None else v[a:b] for r, v in self.values.items()},
-                       {r: g[a:b] for r, g in self.good.items()})
+                       {r: g[a:b] for r, g in self.good.items()}, self.frame[a:b],
+                       {c: v.slice(a, b - a) for c, v in self.extra.items()})
 
     def chunk(self) -> Chunk:
         ep = self.ep
@@ -115,7 +149,7 @@ class _Frames:
         seg = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, ep.size]))
         ok = {r: (sg.reduce(np.minimum, g.astype(np.float64), seg, starts.size, 1.0) > 0) if self.values[r] is not None
               else np.zeros(starts.size, dtype=bool) for r, g in self.good.items()}
-        return Chunk(ep[starts], seg, self.t, self.values, ok)
+        return Chunk(ep[starts], seg, self.t, self.values, ok, self.frame, self.extra)
 
 
 def _in_order(ep: np.ndarray, frame: np.ndarray, last: tuple[int, int] | None) -> bool:
@@ -131,11 +165,12 @@ BATCH_ROWS = 131072
 
 
 def read_chunks(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes: list[int] | None,
-                ordered: bool = False, chunk_frames: int = CHUNK_FRAMES) -> Iterator[Chunk]:
-    """Chunks of about ``chunk_frames`` frames of whole episodes from the ``steps`` view; raises
-    Unordered (before or after some chunks) when the rows are not episode by episode in frame
-    order and ``ordered`` is False."""
-    sql = sqlfiles.render("frames", action="action" in roles, state="state" in roles,
+                ordered: bool = False, chunk_frames: int = CHUNK_FRAMES,
+                extra: tuple[str, ...] = ()) -> Iterator[Chunk]:
+    """Chunks of about ``chunk_frames`` frames of whole episodes from the ``steps`` view (with the
+    ``extra`` columns as Arrow arrays); raises Unordered (before or after some chunks) when the
+    rows are not episode by episode in frame order and ``ordered`` is False."""
+    sql = sqlfiles.render("frames", action="action" in roles, state="state" in roles, extra=extra,
                           filtered=episodes is not None, ordered=ordered)
     relation = con.sql(sql, params={"episodes": episodes}) if episodes is not None else con.sql(sql)
     pieces: list[_Frames] = []
@@ -154,7 +189,8 @@ def read_chunks(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes
             else:
                 values[role], good[role] = None, np.zeros(batch.num_rows, dtype=bool)
         t = batch.column("timestamp").to_numpy(zero_copy_only=False).astype(np.float64)
-        pieces.append(_Frames(ep, t, values, good))
+        others = {c: batch.column(c) for c in extra}
+        pieces.append(_Frames(ep, t, values, good, frame, others))
         rows += batch.num_rows
         if rows < chunk_frames:
             continue  # DuckDB hands over a file at a time: gather until a chunk's worth
@@ -269,6 +305,27 @@ def _column(values: np.ndarray, usable: np.ndarray, vector: bool) -> Column:
     if len(rows):
         full[rows] = values.reshape(len(rows), -1) if vector else values
     return Column(full, usable.copy())
+
+
+def run_sql_metrics(chunk: Chunk, metrics: list[Macro], cursor: duckdb.DuckDBPyConnection,
+                    period: float) -> dict[str, Column]:
+    """SQL macros over ``step_intervals`` run by DuckDB on one chunk's clock (``Chunk.clock``):
+    the same macro and pass as over the whole view, without a window sorting every frame of the
+    dataset (that held about 110 MB per million frames)."""
+    cursor.register("chunk_step_intervals", chunk.clock(period))
+    try:
+        sql = sqlfiles.render("analyzer_pass", view="chunk_step_intervals", metrics=metrics, filtered=False)
+        table = cursor.sql(sql).to_arrow_table()
+    finally:
+        cursor.unregister("chunk_step_intervals")
+    row = {int(e): i for i, e in enumerate(table["episode_index"].to_numpy())}
+    order = np.array([row.get(int(e), -1) for e in chunk.ids])
+    out = {}
+    for m in metrics:
+        got = table[m.name].to_numpy(zero_copy_only=False).astype(np.float64) if table.num_rows else np.zeros(0)
+        values = np.where(order >= 0, got[np.maximum(order, 0)] if got.size else np.nan, np.nan)
+        out[m.name] = Column(values, order >= 0)
+    return out
 
 
 def run_metrics(chunk: Chunk, metrics: list[Macro], options: Options, constants: Constants,

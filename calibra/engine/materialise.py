@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import threading
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -32,6 +33,7 @@ import pyarrow.parquet as pq
 from calibra.engine import bootstrap, catalog, kernels
 from calibra.engine import workspace as ws
 from calibra.engine.macros import PYTHON_VIEW, Macro
+from calibra.errors import CalibraError
 from calibra.metrics.frames import DEFAULT_JERK_SIGMA, Constants, Options
 
 if TYPE_CHECKING:
@@ -39,10 +41,13 @@ if TYPE_CHECKING:
 
 STATE_KEY = "calibra.materialisation"
 SOURCE_KEY = "_source_key"
+CLOCK_VIEW = "step_intervals"  # SQL macros over it run per chunk of the frames pass
 # Decoded chunks kept between the two Python passes, so a cold audit reads the frames once.
 CACHE_BYTES = 64 * 2**20  # beyond, reading the frames again costs less than holding them
 # Threads computing Python metrics, one per core (at most four: beyond, DuckDB's reading is the limit).
 WORKERS = max(1, min(4, os.cpu_count() or 1))
+# Frames per query of the SQL macros over the clock: few queries, and a few MB of clock each.
+CLOCK_FRAMES = 262144
 
 
 @dataclass
@@ -110,12 +115,20 @@ def _python_frame(ids: list[int], columns: dict[str, list], metrics: list[Macro]
 
 
 class PythonPass:
-    """The Python metrics over some episodes: one read of the frames, chunk by chunk."""
+    """The per-chunk metrics over some episodes (Python metrics, and SQL macros over the
+    step_intervals clock): one read of the frames, chunk by chunk."""
 
     def __init__(self, con, roles: tuple[str, ...], options: Options):
         self.con, self.roles, self.options = con, roles, options
         self.kept: list[kernels.Chunk] | None = []
         self._size = 0
+        self.extra: tuple[str, ...] = ()
+        self._local = threading.local()  # one DuckDB cursor per thread: a connection is not shared
+
+    def cursor(self):
+        if not hasattr(self._local, "cursor"):
+            self._local.cursor = self.con.cursor()
+        return self._local.cursor
 
     def chunks(self, episodes: list[int] | None):
         try:
@@ -126,7 +139,7 @@ class PythonPass:
             yield from self._read(episodes, ordered=True)
 
     def _read(self, episodes, ordered):
-        for chunk in kernels.read_chunks(self.con, self.roles, episodes, ordered=ordered):
+        for chunk in kernels.read_chunks(self.con, self.roles, episodes, ordered=ordered, extra=self.extra):
             if self.kept is not None:
                 self._size += chunk.nbytes
                 if self._size <= CACHE_BYTES:
@@ -147,6 +160,13 @@ class PythonPass:
         """
         ids, columns = [], {}
         in_flight: deque = deque()
+        sql_everyone = [m for m in everyone if m.kernel is None]
+        sql_dirty = [m for m in dirty_only if m.kernel is None]
+        everyone = [m for m in everyone if m.kernel is not None]
+        dirty_only = [m for m in dirty_only if m.kernel is not None]
+        needs = {a for metric in sql_everyone + sql_dirty for a in metric.args}
+        self.extra = ("camera_timestamps",) if "camera_timestamps" in needs else ()
+        clocks: list[kernels.Chunk] = []  # chunks whose SQL macros are still to run
 
         def collect(future_and_chunk):
             future, chunk = future_and_chunk
@@ -154,33 +174,56 @@ class PythonPass:
             for name, column in future.result().items():
                 columns.setdefault(name, []).append(column)
 
+        def run_clocks():
+            # The SQL macros over the clock, a few chunks to a query, on this thread: DuckDB's
+            # own threads then do not compete with a query per worker (a futex storm, measured).
+            if clocks and (sql_everyone or sql_dirty):
+                group = kernels.Chunk.join(clocks)
+                period = 1.0 / self.options.fps if self.options.fps else float("nan")
+                found = kernels.run_sql_metrics(group, sql_everyone + sql_dirty, self.cursor(), period)
+                only = np.isin(group.ids, list(dirty))
+                for metric in sql_everyone + sql_dirty:
+                    column = found[metric.name]
+                    columns.setdefault(metric.name, []).append(column if metric in sql_everyone
+                                                               else column.masked(only))
+            clocks.clear()
+
         with ThreadPoolExecutor(max_workers=WORKERS) as pool:
             for chunk in self.chunks(episodes) if chunks is None else chunks:
                 if chunk is None:  # the frames came unordered: what was gathered is void
                     for future, _ in in_flight:
                         future.cancel()
                     in_flight.clear()
+                    clocks.clear()
                     ids, columns = [], {}
                     continue
                 in_flight.append((pool.submit(self.compute, chunk, everyone, dirty_only, dirty, constants,
                                               with_moments), chunk))
+                clocks.append(chunk)
+                if sum(c.t.size for c in clocks) >= CLOCK_FRAMES:
+                    run_clocks()
                 while len(in_flight) > 2 * WORKERS:
                     collect(in_flight.popleft())
+            run_clocks()
             while in_flight:
                 collect(in_flight.popleft())
         return ids, columns
 
     def compute(self, chunk, everyone, dirty_only, dirty, constants, with_moments) -> dict[str, kernels.Column]:
         shared: dict = {}  # float64 copies and Frames, for every metric of this chunk
-        out = kernels.run_metrics(chunk, everyone, self.options, constants, cache=shared) if everyone else {}
+        out = self._metrics(chunk, everyone, constants, None, shared)
         if dirty_only or with_moments:
             only = np.isin(chunk.ids, list(dirty))
             if dirty_only:
-                out.update(kernels.run_metrics(chunk, dirty_only, self.options, constants, only, cache=shared))
+                out.update(self._metrics(chunk, dirty_only, constants, only, shared))
             if with_moments:
                 for name, column in kernels.moments(chunk, shared).items():
                     out[name] = column.masked(only)
         return out
+
+
+    def _metrics(self, chunk, metrics, constants, only, shared) -> dict[str, kernels.Column]:
+        return kernels.run_metrics(chunk, metrics, self.options, constants, only, cache=shared) if metrics else {}
 
 
 def constants_from_moments(table: pl.DataFrame) -> dict:
@@ -307,8 +350,9 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
             for name in reuse:
                 parts[name] = frame.select("episode_index", name)
 
-    # SQL macros: one DuckDB pass per view.
-    sql = [m for m in macros.values() if m.view != PYTHON_VIEW]
+    # SQL macros over the clock run per chunk with the Python metrics (below); others, one DuckDB
+    # pass per view.
+    sql = [m for m in macros.values() if m.view not in (PYTHON_VIEW, CLOCK_VIEW)]
     view_of = lambda m: m.view  # noqa: E731
     for view, group in groupby(sorted(sql, key=view_of), key=view_of):
         stale, fresh = split(list(group), bool(dirty or dropped))
@@ -328,10 +372,13 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
 
     # Python metrics: first what needs nothing dataset-wide, with the moments; then the rest.
     python = [m for m in macros.values() if m.view == PYTHON_VIEW]
+    clock = [m for m in macros.values() if m.view == CLOCK_VIEW]
     options = options_of(info)
     runner = PythonPass(con, kernels.ROLES, options)  # both roles always: the moments need them
-    absolute = [m for m in python if not m.relative]
+    absolute = [m for m in python if not m.relative] + [m for m in clock if not m.relative]
     relative = [m for m in python if m.relative]
+    if any(m.relative for m in clock):
+        raise CalibraError("a SQL macro over step_intervals cannot be relative: read dataset_constants instead")
     stale, fresh = split(absolute, False)
     read_all = bool(stale) or previous is None
     # Where every episode is read anyway, the relative metrics run in the same pass over the ranges
@@ -346,7 +393,7 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
             on_step(f"frames: computing {', '.join(m.name for m in stale) or f'{len(dirty)} new or changed episodes'}")
         ids, columns = runner.run(None if read_all else dirty, stale + (relative if guess else []), fresh,
                                   set(dirty), guess or Constants(), True)
-        new = _python_frame(ids, columns, python, moments=True)
+        new = _python_frame(ids, columns, python + clock, moments=True)
         report.passes += 1
         merge(new, [m.name for m in stale], [m.name for m in fresh] + kernels.MOMENT_COLUMNS)
         speculative = new if guess else None
