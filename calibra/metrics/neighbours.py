@@ -22,7 +22,11 @@ def standardise_signatures(signatures, points: int = SIGNATURE_POINTS) -> np.nda
 
 
 BRUTE_FORCE_MAX = 20000
-BLOCK = 1024
+BLOCK_VALUES = 4_000_000  # distances per block (32 MB): the blocks' memory does not grow with the episodes
+
+
+def _block_rows(n: int) -> int:
+    return max(1, BLOCK_VALUES // max(n, 1))
 
 
 def _pairs_within(x: np.ndarray, radius: float) -> list[tuple[int, int]]:
@@ -31,8 +35,10 @@ def _pairs_within(x: np.ndarray, radius: float) -> list[tuple[int, int]]:
     squared = np.einsum("ij,ij->i", x, x)
     limit = radius * radius * (1 + 1e-9) + 1e-12
     out = []
-    for start in range(0, x.shape[0], BLOCK):
-        block = squared[start: start + BLOCK, None] + squared[None, :] - 2 * x[start: start + BLOCK] @ x.T
+    rows_per_block = _block_rows(x.shape[0])
+    for start in range(0, x.shape[0], rows_per_block):
+        block = squared[start: start + rows_per_block, None] + squared[None, :] \
+            - 2 * x[start: start + rows_per_block] @ x.T
         rows, cols = np.nonzero(block <= limit)
         rows = rows + start
         keep = cols > rows
@@ -89,10 +95,11 @@ def nearest_neighbour_distances(signatures: np.ndarray, points: int = SIGNATURE_
     if z.shape[0] <= BRUTE_FORCE_MAX:
         squared = np.einsum("ij,ij->i", z, z)
         nearest = np.empty(z.shape[0])
-        for start in range(0, z.shape[0], 1024):
-            block = squared[start: start + 1024, None] + squared[None, :] - 2 * z[start: start + 1024] @ z.T
+        step = _block_rows(z.shape[0])
+        for start in range(0, z.shape[0], step):
+            block = squared[start: start + step, None] + squared[None, :] - 2 * z[start: start + step] @ z.T
             block[np.arange(block.shape[0]), np.arange(start, start + block.shape[0])] = np.inf
-            nearest[start: start + 1024] = np.sqrt(np.maximum(block.min(axis=1), 0))
+            nearest[start: start + step] = np.sqrt(np.maximum(block.min(axis=1), 0))
     else:
         from scipy.spatial import cKDTree
 
