@@ -1,5 +1,7 @@
 """Dataset-level means with percentile bootstrap intervals, resampled over episodes."""
 
+import functools
+
 import numpy as np
 
 N_RESAMPLES = 1000
@@ -16,14 +18,23 @@ def mean_interval(values: np.ndarray, n_resamples: int = N_RESAMPLES, level: flo
     mean = float(values.mean())
     if values.size == 1:
         return mean, mean, mean
-    rng = np.random.default_rng(seed)
     means = np.empty(n_resamples)
-    # Chunks keep the index matrix small for datasets of many thousands of episodes.
-    chunk = max(1, 2_000_000 // values.size)
-    for start in range(0, n_resamples, chunk):
-        stop = min(n_resamples, start + chunk)
-        idx = rng.integers(0, values.size, size=(stop - start, values.size))
+    for start, stop, idx in _resamples(values.size, n_resamples, seed):
         means[start:stop] = values[idx].mean(axis=1)
     alpha = (1.0 - level) / 2.0
     low, high = np.quantile(means, [alpha, 1.0 - alpha])
     return mean, float(low), float(high)
+
+
+@functools.lru_cache(maxsize=4)
+def _resamples(n: int, n_resamples: int, seed: int) -> tuple:
+    """The resampling indices for ``n`` values: the same for every metric defined on as many
+    episodes (so they are drawn once per audit, not once per metric). Chunks keep each index
+    matrix small for datasets of many thousands of episodes."""
+    rng = np.random.default_rng(seed)
+    chunk = max(1, 2_000_000 // n)
+    out = []
+    for start in range(0, n_resamples, chunk):
+        stop = min(n_resamples, start + chunk)
+        out.append((start, stop, rng.integers(0, n, size=(stop - start, n))))
+    return tuple(out)
