@@ -1,41 +1,39 @@
-"""The calibra command: every command composed into one typer app."""
+"""The calibra command: every command composed into one typer app (the command line builds it
+with only the command asked for, so a command imports only what it needs)."""
 
 import ctypes
+import importlib
 import sys
 from typing import Annotated
 
 import typer
 
 from calibra import __version__
-from calibra.cli import (
-    audit,
-    card,
-    certify,
-    claims,
-    compare,
-    corrupt,
-    demo,
-    land,
-    profile,
-    prune,
-    query,
-    references,
-    score,
-)
 from calibra.exit_codes import ExitCode
 
-app = typer.Typer(
-    name="calibra",
-    help="Dataset observability and coreset selection for robot imitation learning. "
-         "`calibra DATASET` runs `calibra audit DATASET`.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-)
-for module in (audit, query, demo, land, corrupt, score, certify, profile, references, claims, compare, card, prune):
-    name = module.__name__.rsplit(".", 1)[1]
-    app.command(name=name)(getattr(module, name))  # each module holds one command, named as the module
+
+def _new_app() -> typer.Typer:
+    return typer.Typer(
+        name="calibra",
+        help="Dataset observability and coreset selection for robot imitation learning. "
+             "`calibra DATASET` runs `calibra audit DATASET`.",
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+        rich_markup_mode=None,
+    )
+
+
+# Each module of calibra/cli/ named here holds one command, named as the module.
+COMMANDS = ("audit", "query", "demo", "land", "corrupt", "score", "certify", "profile", "references", "claims",
+            "compare", "card", "prune")
+
+
+def _register(target: typer.Typer, names) -> typer.Typer:
+    for name in names:
+        module = importlib.import_module(f"calibra.cli.{name}")
+        target.command(name=name)(getattr(module, name))
+    return target
 
 
 def _version(value: bool) -> None:
@@ -44,7 +42,6 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
-@app.callback()
 def main(
     version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
                                           help="Print the version and exit.")] = False,
@@ -52,10 +49,23 @@ def main(
     """Calibra: find what is wrong with robot demonstration data, before training on it."""
 
 
+def build(names=COMMANDS) -> typer.Typer:
+    """The calibra app with the commands ``names`` (all of them by default)."""
+    target = _register(_new_app(), names)
+    target.callback()(main)
+    return target
+
+
+def __getattr__(name: str):
+    if name == "app":  # the whole app, built on first use (tests, notebooks)
+        globals()["app"] = build()
+        return globals()["app"]
+    raise AttributeError(f"module 'calibra.cli.main' has no attribute '{name}'")
+
+
 def _with_default_command(argv: list[str]) -> list[str]:
     # `calibra DATASET [options]` is `calibra audit DATASET [options]`.
-    commands = {c.name for c in app.registered_commands}
-    if argv and not argv[0].startswith("-") and argv[0] not in commands:
+    if argv and not argv[0].startswith("-") and argv[0] not in COMMANDS:
         return ["audit", *argv]
     return argv
 
@@ -79,8 +89,11 @@ def _tune_malloc() -> None:
 def run() -> None:
     """The console-script entry point. Usage errors exit 3, as bad input: 1 and 2 are verdicts."""
     _tune_malloc()
+    argv = _with_default_command(sys.argv[1:])
+    # Only the command asked for is imported (each pulls in what it needs); help lists them all.
+    asked = [argv[0]] if argv and argv[0] in COMMANDS and "--help" not in argv[:1] else COMMANDS
     try:
-        code = app(args=_with_default_command(sys.argv[1:]), prog_name="calibra", standalone_mode=False)
+        code = build(asked)(args=argv, prog_name="calibra", standalone_mode=False)
     except _USAGE_ERROR as exc:
         exc.show()
         sys.exit(ExitCode.OK if type(exc).__name__ == "NoArgsIsHelpError" else ExitCode.ERROR)
