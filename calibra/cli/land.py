@@ -3,7 +3,7 @@
 
 
 from calibra.cli import common
-from calibra.engine.catalog import LANDING_VIEWS, METRIC_VIEWS
+from calibra.engine.catalog import CONSTANT_VIEWS, LANDING_VIEWS, METRIC_VIEWS
 
 
 @common.handle_errors
@@ -24,7 +24,7 @@ def land(
             "format_version": ds.info["format_version"],
             "workspace": str(ds.workspace),
             "database": str(ds.workspace / "calibra.duckdb"),
-            "views": list(LANDING_VIEWS + METRIC_VIEWS),
+            "views": list(LANDING_VIEWS + ("dataset_constants", *CONSTANT_VIEWS) + METRIC_VIEWS),
             "n_episodes": ds.info["n_episodes"],
             "n_frames": ds.info["n_frames"],
             # Parquet formats are read where they lie; the others were streamed into steps/.
