@@ -7,7 +7,6 @@ the widths of action and state, and compares what it finds with what meta/ decla
 
 import json
 import os
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import duckdb
@@ -107,13 +106,13 @@ def _read_footers(root: Path) -> tuple[dict[Path, pa.Schema], dict[Path, str]]:
 
     def read(p: Path):
         try:
-            return pq.read_schema(p), None
+            # Without the key-value metadata (LeRobot's copy of info.json in every file): nothing
+            # here reads it, and 20,000 copies of it held 250 MB.
+            return pq.read_schema(p).remove_metadata(), None
         except Exception as exc:  # pyarrow raises several kinds for a damaged file
             return None, str(exc)
 
-    # pyarrow parses footers without the GIL: a v2.1 dataset of thousands of files reads them in parallel.
-    with ThreadPoolExecutor(max_workers=8) as pool:
-        results = list(pool.map(read, files))
+    results = [read(p) for p in files]  # one after another: threads were slower (measured 5x)
     schemas = {p: s for p, (s, _) in zip(files, results, strict=True) if s is not None}
     errors = {p: e for p, (_, e) in zip(files, results, strict=True) if e is not None}
     return schemas, errors
