@@ -73,7 +73,7 @@ class Chunk:
     def clock(self, period: float) -> pa.Table:
         """The chunk's rows as the step_intervals view has them: the SQL macros' input."""
         n = self.t.size
-        first = np.r_[True, self.seg[1:] != self.seg[:-1]] if n else np.zeros(0, dtype=bool)
+        first = sg.first_in_episode(self.seg)
         dt = np.r_[np.nan, np.diff(self.t)] if n else np.zeros(0)
         cameras = (self.extra or {}).get("camera_timestamps")
         return pa.table({
@@ -90,7 +90,7 @@ class Chunk:
         return self.t.nbytes + sum(v.nbytes for v in self.values.values() if v is not None)
 
 
-def _rows(column: pa.Array, width: int | None) -> tuple[np.ndarray | None, np.ndarray, int | None]:
+def list_rows(column: pa.Array, width: int | None) -> tuple[np.ndarray | None, np.ndarray, int | None]:
     """(N, D) values of one batch's list column (zero-copy where every frame has the width), which
     rows are usable (present and of the width), and the width: the one given, else the batch's
     most common. A NULL frame or one of another width is unusable; so is a column of no vectors."""
@@ -145,7 +145,7 @@ class _Frames:
 
     def chunk(self) -> Chunk:
         ep = self.ep
-        starts = np.flatnonzero(np.r_[True, ep[1:] != ep[:-1]])
+        starts = np.flatnonzero(sg.first_in_episode(ep))
         seg = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, ep.size]))
         ok = {r: (sg.reduce(np.minimum, g.astype(np.float64), seg, starts.size, 1.0) > 0) if self.values[r] is not None
               else np.zeros(starts.size, dtype=bool) for r, g in self.good.items()}
@@ -185,7 +185,7 @@ def read_chunks(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes
         values, good = {}, {}
         for role in ROLES:
             if role in roles:
-                values[role], good[role], widths[role] = _rows(batch.column(role), widths[role])
+                values[role], good[role], widths[role] = list_rows(batch.column(role), widths[role])
             else:
                 values[role], good[role] = None, np.zeros(batch.num_rows, dtype=bool)
         t = batch.column("timestamp").to_numpy(zero_copy_only=False).astype(np.float64)
@@ -197,7 +197,7 @@ def read_chunks(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes
         pending = _Frames.concat(pieces)
         # Cut at the episode start nearest each multiple of chunk_frames; keep the last episode
         # back, it may go on in the next batch.
-        starts = np.flatnonzero(np.r_[True, pending.ep[1:] != pending.ep[:-1]])
+        starts = np.flatnonzero(sg.first_in_episode(pending.ep))
         tail = int(starts[-1])
         cuts = starts[np.searchsorted(starts, np.arange(chunk_frames, tail + 1, chunk_frames))]
         begin = 0

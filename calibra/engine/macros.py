@@ -95,11 +95,8 @@ def parse(path: Path) -> Macro:
     needs = _NEEDS.match(header["needs"].replace(" ", ""))
     if not needs:
         raise CalibraError(f"{path}: 'needs' must read view(column, ...), not '{header['needs']}'")
-    if header.get("table", "episode_metrics") not in ("episode_metrics", "episode_features"):
-        raise CalibraError(f"{path}: table must be episode_metrics or episode_features")
-    if header["analyzer"] not in ANALYZERS or path.parent.name != header["analyzer"]:
-        raise CalibraError(f"{path}: analyzer '{header['analyzer']}' must be one of {ANALYZERS} "
-                           f"and match the folder")
+    _check_placement(path, header["analyzer"], header.get("table", "episode_metrics"))
+    body = "\n".join(body_lines).strip()
     return Macro(
         name=header["name"], version=int(header["version"]), analyzer=header["analyzer"],
         unit=header["unit"], better=header["better"], view=needs.group("view"),
@@ -108,8 +105,16 @@ def parse(path: Path) -> Macro:
         negligible=float(header.get("negligible", 0)),
         relative=header.get("relative", "").strip() == "dataset",
         table=header.get("table", "episode_metrics"),
-        path=path, body="\n".join(body_lines).strip(), code_hash=_digest("\n".join(body_lines).strip()),
+        path=path, body=body, code_hash=_digest(body),
     )
+
+
+def _check_placement(path: Path, analyzer: str, table: str) -> None:
+    """A metric sits in its analyzer's folder and feeds one of the two metric views."""
+    if table not in ("episode_metrics", "episode_features"):
+        raise CalibraError(f"{path}: table must be episode_metrics or episode_features")
+    if analyzer not in ANALYZERS or path.parent.name != analyzer:
+        raise CalibraError(f"{path}: analyzer '{analyzer}' must be one of {ANALYZERS} and match the folder")
 
 
 def _calibra_sources(module: ModuleType) -> list[str]:
@@ -157,10 +162,7 @@ def parse_python(path: Path) -> list[Macro]:
         spec: MetricSpec | None = getattr(function, ATTRIBUTE, None)
         if spec is None or getattr(function, "__module__", None) != module.__name__:
             continue
-        if spec.analyzer not in ANALYZERS or path.parent.name != spec.analyzer:
-            raise CalibraError(f"{path}: analyzer '{spec.analyzer}' must be one of {ANALYZERS} and match the folder")
-        if spec.table not in ("episode_metrics", "episode_features"):
-            raise CalibraError(f"{path}: table must be episode_metrics or episode_features")
+        _check_placement(path, spec.analyzer, spec.table)
         sources = [Path(p).read_text() for p in _calibra_sources(module)]
         found.append(Macro(
             name=spec.name, version=spec.version, analyzer=spec.analyzer, unit=spec.unit, better=spec.better,

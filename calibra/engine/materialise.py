@@ -93,10 +93,6 @@ def options_of(info: dict) -> Options:
                    jerk_sigma=float(info["options"].get("sigma_limit") or DEFAULT_JERK_SIGMA))
 
 
-def _table_type(m: Macro) -> pa.DataType:
-    return pa.list_(pa.float64()) if m.table == "episode_features" else pa.float64()
-
-
 def _python_frame(ids: list[int], columns: dict[str, list], metrics: list[Macro],
                   moments: bool = False) -> pl.DataFrame:
     """Per-episode results (each a list of kernels.Column, chunk by chunk) as a table with a
@@ -211,19 +207,15 @@ class PythonPass:
 
     def compute(self, chunk, everyone, dirty_only, dirty, constants, with_moments) -> dict[str, kernels.Column]:
         shared: dict = {}  # float64 copies and Frames, for every metric of this chunk
-        out = self._metrics(chunk, everyone, constants, None, shared)
+        out = kernels.run_metrics(chunk, everyone, self.options, constants, cache=shared)
         if dirty_only or with_moments:
             only = np.isin(chunk.ids, list(dirty))
             if dirty_only:
-                out.update(self._metrics(chunk, dirty_only, constants, only, shared))
+                out.update(kernels.run_metrics(chunk, dirty_only, self.options, constants, only, cache=shared))
             if with_moments:
                 for name, column in kernels.moments(chunk, shared).items():
                     out[name] = column.masked(only)
         return out
-
-
-    def _metrics(self, chunk, metrics, constants, only, shared) -> dict[str, kernels.Column]:
-        return kernels.run_metrics(chunk, metrics, self.options, constants, only, cache=shared) if metrics else {}
 
 
 def constants_from_moments(table: pl.DataFrame) -> dict:

@@ -7,6 +7,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from calibra.engine import kernels
 from calibra.engine import workspace as ws
 from calibra.metrics.neighbours import near_duplicate_pairs, nearest_neighbour_distances
 
@@ -17,20 +18,14 @@ FEATURE = "action_signature"
 
 
 def _matrix(column: pa.Array) -> np.ndarray:
-    """A list column as an (episodes, width) matrix: NaN rows where NULL or of another width."""
+    """A list column as an (episodes, width) matrix at its longest width: NaN rows where NULL or
+    of another width."""
     if len(column) == 0:
         return np.empty((0, 0))
-    lengths = np.diff(column.offsets.to_numpy())
     valid = column.is_valid().to_numpy(zero_copy_only=False)
-    width = int(lengths[valid].max(initial=0))
-    matrix = np.full((len(column), width), np.nan)
-    good = valid & (lengths == width)
-    if width and good.any():
-        flat = column.flatten().to_numpy(zero_copy_only=False)
-        starts = column.offsets.to_numpy()[:-1] - column.offsets.to_numpy()[0]
-        rows = np.flatnonzero(good)
-        matrix[rows] = flat[starts[rows][:, None] + np.arange(width)]
-    return matrix
+    width = int(np.diff(column.offsets.to_numpy())[valid].max(initial=0))
+    x, _, _ = kernels.list_rows(column, width)  # rows of another width come back NaN
+    return np.full((len(column), width), np.nan) if x is None else x.astype(np.float64, copy=False)
 
 
 def write_pairs(folder: Path) -> None:

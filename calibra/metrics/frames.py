@@ -11,6 +11,7 @@ from functools import cached_property
 
 import numpy as np
 
+from calibra.metrics.kinematics import as_2d
 from calibra.metrics.segments import Batch
 
 DEFAULT_JERK_SIGMA = 5.0
@@ -52,13 +53,7 @@ class Frames:
     def one(cls, timestamps=None, action=None, state=None, options: Options | None = None,
             constants: Constants | None = None) -> "Frames":
         """One episode's arrays (timestamps default to frame numbers)."""
-        def two_d(x):
-            if x is None:
-                return None
-            x = np.asarray(x, dtype=np.float64)
-            return x[:, None] if x.ndim == 1 else x
-
-        action, state = two_d(action), two_d(state)
+        action, state = (None if x is None else as_2d(x) for x in (action, state))
         length = next(len(x) for x in (timestamps, action, state) if x is not None)
         t = np.arange(length, dtype=np.float64) if timestamps is None else np.asarray(timestamps, np.float64)
         return cls(t, action, state, np.zeros(length, dtype=np.int64), 1,

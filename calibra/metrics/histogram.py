@@ -3,6 +3,7 @@
 import numpy as np
 
 from calibra.metrics import segments as sg
+from calibra.metrics.kinematics import as_2d
 from calibra.metrics.segments import Batch
 
 BINS = 32
@@ -43,8 +44,7 @@ def dataset_range_entropy(values, low, high) -> np.ndarray:
 def episode_entropy(x, low=None, high=None) -> float:
     """One episode's (T, D) or (T,) values: bits per dimension over [low, high], the episode's own
     range where not given."""
-    x = np.asarray(x, dtype=np.float64)
-    x = x[:, None] if x.ndim == 1 else x
+    x = as_2d(x)
     if x.shape[0] == 0:
         return float("nan")
     low = np.nanmin(x, axis=0) if low is None else low

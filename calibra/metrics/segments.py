@@ -38,9 +38,6 @@ class Batch:
         t = np.concatenate(ts) if ts else np.empty(0)
         return cls(t, x, seg, len(xs))
 
-    def with_x(self, x: np.ndarray) -> "Batch":
-        return Batch(self.t, x, self.seg, self.n)
-
     @cached_property
     def derivative(self) -> "Batch":
         """d x / d t by first differences over the measured intervals, at the interval midpoints

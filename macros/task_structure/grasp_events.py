@@ -5,6 +5,7 @@ import numpy as np
 from calibra.metrics import segments as sg
 from calibra.metrics.define import metric
 from calibra.metrics.frames import Frames
+from calibra.metrics.kinematics import as_2d
 
 # Hysteresis around the middle of the gripper's range, so sensor noise is not a grasp.
 HYSTERESIS = 0.1
@@ -55,8 +56,7 @@ def grasp_events_batch(g: np.ndarray, seg: np.ndarray, n: int, low, high) -> np.
 def compute_grasp_events(gripper, low=None, high=None) -> int:
     """Close-and-open cycles of the gripper signal(s): side changes across the middle of the
     range [low, high] (the dataset's; the episode's own when not given), halved and rounded up."""
-    g = np.asarray(gripper, dtype=np.float64)
-    g = g[:, None] if g.ndim == 1 else g
+    g = as_2d(gripper)
     low = np.nanmin(g, axis=0) if low is None else np.asarray(low, dtype=np.float64).ravel()
     high = np.nanmax(g, axis=0) if high is None else np.asarray(high, dtype=np.float64).ravel()
     return int(grasp_events_batch(g, np.zeros(len(g), dtype=np.int64), 1, low, high)[0])
