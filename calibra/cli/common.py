@@ -170,10 +170,29 @@ def opened(source: str, src: SourceArgs, quiet: bool = False, **options):
     with progress(not quiet) as step:
         ds = open_dataset(source, src.workspace, src.action_key, src.state_key, on_step=step,
                           source_options=src.options, **options)
+    remembered = ds._cat.remembered
+    if remembered:
+        err.print(f"[dim]note: read as it was landed ({describe_options(remembered)}); pass options to "
+                  "change that[/]", highlight=False, soft_wrap=True)
     try:
         yield ds
     finally:
         ds.close()
+
+
+def describe_options(options: dict) -> str:
+    """Landing options as the flags that set them: {'source': {'action_topic': '/x'}} -> --action-topic /x."""
+    flat = {**{k: v for k, v in options.items() if k != "source"}, **(options.get("source") or {})}
+    flags = {name: flag for flag, name, _, _ in SOURCE_FLAGS}
+    flags.update({"action_key": "--action-key", "state_key": "--state-key", "gripper_dims": "--gripper-dims",
+                  "sigma_limit": "--sigma-limit"})
+    shown = []
+    for name, value in flat.items():
+        if value is None:
+            continue
+        text = ",".join(map(str, value)) if isinstance(value, list) else str(value)
+        shown.append(f"{flags.get(name, '--' + name.replace('_', '-'))} {text}")
+    return " ".join(shown)
 
 
 def _json_default(value):

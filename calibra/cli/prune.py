@@ -7,7 +7,8 @@ import typer
 from rich.table import Table
 
 from calibra.cli import common
-from calibra.coreset.prune import DEFAULT_ENTROPY_WEIGHT, STRATEGIES
+from calibra.coreset.export import check_destination
+from calibra.coreset.prune import DEFAULT_ENTROPY_WEIGHT, STRATEGIES, check_options
 from calibra.coreset.quality import Thresholds
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
@@ -59,6 +60,8 @@ def prune(
         help="act, diffusion, gr00t or pi0: weight the diversity strategy by action entropy.")] = None,
     entropy_weight: Annotated[float, typer.Option(
         help="With --policy: the entropy's weight.")] = DEFAULT_ENTROPY_WEIGHT,
+    keep_failed: Annotated[bool, typer.Option(
+        "--keep-failed", help="Keep demonstrations the source marks success=False (dropped by default).")] = False,
     seed: Annotated[int, typer.Option(help="Random seed (kcenter's start, random).")] = 0,
     export: Annotated[Path | None, typer.Option(
         "--export", help="Write the coreset as a LeRobot dataset in DIR.")] = None,
@@ -71,12 +74,19 @@ def prune(
 
     Example: calibra prune ../shared/data/lerobot_v21_unitree_g1_inspire --keep 0.3 --out coreset.json
     """
+    # Every option is checked before landing: a bad value costs nothing and overwrites nothing.
     if policy is not None and policy not in POLICY_CHUNKS:
         raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
+    check_options(keep, strategy)
+    if not 0 <= entropy_weight <= 1:
+        raise BadInput(str(entropy_weight), "--entropy-weight must be in [0, 1]")
+    if export:
+        check_destination(export, export_version)
     thresholds = Thresholds(max_spike_rate, max_vel_disc_rate, max_dropout, min_ldlj, min_length)
     with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.prune(keep=keep, strategy=strategy, thresholds=thresholds, quality_filter=quality_filter,
-                          quality_only=quality_only, policy=policy, entropy_weight=entropy_weight, seed=seed)
+                          quality_only=quality_only, policy=policy, entropy_weight=entropy_weight, seed=seed,
+                          keep_failed=keep_failed)
         if export:
             result["export"] = ds.export(result["keep_episode_ids"], export, export_version)
     if out:

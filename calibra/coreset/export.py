@@ -171,6 +171,15 @@ def _v30_video_ranges(root: Path) -> dict[int, dict]:
     return out
 
 
+def check_destination(out, version: str | None) -> None:
+    """An export's folder and version, checked before any work: a new or empty folder, a known version."""
+    if version is not None and version not in VERSIONS:
+        raise BadInput(version, f"is not an export version ({', '.join(VERSIONS)})")
+    out = Path(out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise BadInput(out, "exists and is not empty (or not a folder): choose another --export folder")
+
+
 def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None = None) -> dict:
     """Write ``episodes`` of a LeRobot dataset as a new LeRobot dataset in ``out``; return a summary."""
     info_json = cat.info
@@ -183,11 +192,8 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
     source_info = json.loads((root / layout.INFO_PATH).read_text()) if lerobot else _steps_info(cat, step_tasks)
     source_version = ("v3.0" if info_json["format_version"] == "v3.0" else "v2.1") if lerobot else "v3.0"
     version = version or source_version
-    if version not in VERSIONS:
-        raise BadInput(version, f"is not an export version ({', '.join(VERSIONS)})")
     out = Path(out)
-    if out.exists() and any(out.iterdir()):
-        raise BadInput(out, "exists and is not empty: choose another --export folder")
+    check_destination(out, version)
     video_keys = [k for k, f in (source_info.get("features") or {}).items() if f.get("dtype") == "video"]
     ranges = _v30_video_ranges(root) if lerobot and source_version == "v3.0" else {}
     has_videos = bool(video_keys) and (root / "videos").is_dir() and any((root / "videos").rglob("*.mp4"))

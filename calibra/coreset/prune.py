@@ -2,16 +2,18 @@
 asks), Stage 2 (a selection strategy on the features), the result as coreset.json and as the
 ``coreset`` table of the workspace."""
 
+import math
+
 import numpy as np
 import pyarrow as pa
 
 from calibra import __version__
 from calibra.coreset import features, strategies, world_model
-from calibra.coreset.quality import Thresholds, diagnose_regime, episode_failures, episode_quality
+from calibra.coreset.quality import FAILED_DEMO, Thresholds, diagnose_regime, episode_failures, episode_quality
 from calibra.engine import catalog
 from calibra.engine import workspace as ws
 from calibra.engine.open import Catalog
-from calibra.errors import BadInput
+from calibra.errors import BadInput, CalibraError
 from calibra.reports.query import run_sql
 
 STRATEGIES = ("diversity", "kcenter", "facility-location", "herding", "random", "influence", "world-model")
@@ -76,7 +78,8 @@ def prune(cat: Catalog, **options) -> dict:
 
 def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresholds: Thresholds | None = None,
            quality_filter: bool | None = None, quality_only: bool = False, policy: str | None = None,
-           entropy_weight: float = DEFAULT_ENTROPY_WEIGHT, seed: int = 0, candidates: list[int] | None = None) -> dict:
+           entropy_weight: float = DEFAULT_ENTROPY_WEIGHT, seed: int = 0, candidates: list[int] | None = None,
+           keep_failed: bool = False) -> dict:
     """Choose a coreset of ``keep`` of the episodes and return it (nothing is written).
 
     Args:
@@ -89,11 +92,10 @@ def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresho
         seed: for the random start of kcenter and for random.
         candidates: choose among these episodes only (default: every episode); a held-out split
             for an experiment, say.
+        keep_failed: keep the demonstrations the source marks as failed (success=False); by default
+            they are dropped whether or not the quality filter runs.
     """
-    if not 0 < keep <= 1:
-        raise BadInput(str(keep), "--keep must be a fraction in (0, 1]")
-    if strategy not in STRATEGIES:
-        raise BadInput(strategy, f"is not a strategy ({', '.join(STRATEGIES)})")
+    check_options(keep, strategy)
     thresholds = thresholds or Thresholds()
     regime = diagnose_regime(cat, thresholds)
     params = regime["recommended"]["thresholds"]
@@ -109,11 +111,15 @@ def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresho
     if candidates is not None:
         mask = np.isin(ids, np.asarray(candidates, dtype=np.int64))
         ids, X = ids[mask], X[mask]
-    failures = {r["episode_index"]: r["failed"] for r in episode_failures(cat, params)}
-    fail_ids = sorted(e for e in ids.tolist() if applied and failures.get(e))
+    failures = {r["episode_index"]: r["failed"] for r in episode_failures(cat, params, keep_failed)}
+    # A demonstration its source marks as failed is dropped even where the filter does not run.
+    fail_ids = sorted(e for e in ids.tolist() if failures.get(e) and (applied or FAILED_DEMO in failures[e]))
     pool_mask = ~np.isin(ids, fail_ids)
     pool_ids = ids[pool_mask]
-    k = min(int(round(keep * len(ids))), len(pool_ids))
+    if len(ids) and not len(pool_ids):
+        raise CalibraError(_nothing_passes(cat.info["source"], [failures[e] for e in fail_ids], params))
+    asked = coreset_size(keep, len(ids))
+    k = min(asked, len(pool_ids))
     quality = episode_quality(cat)
     rng = np.random.default_rng(seed)
     info: dict = {}
@@ -165,10 +171,40 @@ def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresho
         "episodes": episodes,
         **info,
     }
-    if k < int(round(keep * len(ids))):
+    if k < asked:
         result["note"] = (f"only {len(pool_ids)} episodes pass the quality filter: the coreset holds all of them, "
-                          f"fewer than the {int(round(keep * len(ids)))} asked for")
+                          f"fewer than the {asked} asked for")
     return result
+
+
+def check_options(keep: float, strategy: str) -> None:
+    """The options a coreset is chosen with, checked before any work."""
+    if not (isinstance(keep, int | float) and 0 < keep <= 1):
+        raise BadInput(str(keep), "--keep must be a fraction in (0, 1]")
+    if strategy not in STRATEGIES:
+        raise BadInput(strategy, f"is not a strategy ({', '.join(STRATEGIES)})")
+
+
+def coreset_size(keep: float, n: int) -> int:
+    """``keep`` of ``n`` episodes, rounded up: any non-empty pool keeps at least one."""
+    return min(n, math.ceil(keep * n - 1e-9)) if n else 0
+
+
+# What each Stage-1 failure says and the option that relaxes it.
+_RELAX = {"nan_values": "repair the NaN values", "jerk_spike_rate": "--max-spike-rate",
+          "vel_disc_rate": "--max-vel-disc-rate", "dropout_rate": "--max-dropout", "ldlj": "--min-ldlj",
+          "length": "--min-length", FAILED_DEMO: "--keep-failed"}
+
+
+def _nothing_passes(source: str, failed: list[list[str]], params: dict) -> str:
+    counts: dict[str, int] = {}
+    for reasons in failed:
+        for reason in reasons:
+            counts[reason] = counts.get(reason, 0) + 1
+    shown = ", ".join(f"{n} fail {reason}" for reason, n in sorted(counts.items(), key=lambda kv: -kv[1]))
+    relax = ", ".join(dict.fromkeys(_RELAX[r] for r in counts))
+    return (f"{source}: the quality filter rejects all {len(failed)} episodes ({shown}); relax {relax}, "
+            f"or pass --no-quality-filter")
 
 
 def write_table(cat: Catalog, result: dict) -> None:

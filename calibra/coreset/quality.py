@@ -13,6 +13,8 @@ from calibra.reports.query import run_sql
 CONTACT_RATIO, CONTACT_RELAX = 3.0, 3.0
 # Share of episodes failing the filter that makes a dataset MODERATE, then HIGH noise.
 MODERATE_SHARE, HIGH_SHARE = 0.05, 0.20
+# The reason a demonstration its source marks success=False fails Stage 1.
+FAILED_DEMO = "failed_demo"
 
 
 @dataclass
@@ -36,8 +38,10 @@ def _regime_row(cat: Catalog, thresholds: Thresholds) -> dict:
     return run_sql(cat.con, catalog.render("coreset/regime"), {"max_dropout": thresholds.max_dropout}).to_pylist()[0]
 
 
-def episode_failures(cat: Catalog, params: dict) -> list[dict]:
-    return run_sql(cat.con, catalog.render("coreset/quality_filter"), params).to_pylist()
+def episode_failures(cat: Catalog, params: dict, keep_failed: bool = True) -> list[dict]:
+    """Each episode with the Stage-1 thresholds it breaks; ``failed_demo`` too unless ``keep_failed``."""
+    return run_sql(cat.con, catalog.render("coreset/quality_filter"),
+                   {**params, "drop_failed": not keep_failed}).to_pylist()
 
 
 def diagnose_regime(cat: Catalog, thresholds: Thresholds | None = None) -> dict:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import duckdb
 import pyarrow as pa
+import pyarrow.parquet as pq
 
 from calibra import sqlfiles
 from calibra.confidence import CONFIDENCE
@@ -46,6 +47,7 @@ def view_context(folder: Path, info: dict) -> dict:
         "action_dim": int(info.get("action_dim") or 0),
         "state_dim": int(info.get("state_dim") or 0),
         "declared_stats": (info.get("declared") or {}).get("stats") or {},
+        "episode_columns": pq.read_schema(folder / ws.EPISODES_PARQUET).names,
     }
 
 

@@ -12,12 +12,15 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import math
+
 import pyarrow as pa
 
 from calibra import __version__
 from calibra.adapters import registry
 from calibra.adapters.base import Landing
 from calibra.engine import workspace as ws
+from calibra.errors import BadInput
 
 FINDINGS_SCHEMA = pa.schema([
     ("scope", pa.string()), ("episode_index", pa.int64()), ("check", pa.string()),
@@ -30,6 +33,34 @@ class Landed:
     folder: Path
     info: dict
     reused: bool
+    remembered: dict | None = None  # the options of the last landing, reused because none were given
+
+
+# Source options that must be a positive, finite number of their unit.
+POSITIVE_OPTIONS = {"fps": "--fps", "split_gap_s": "--split-gap-s"}
+
+
+def check_options(source: str, source_options: dict, gripper_dims, sigma_limit) -> None:
+    """The landing options, checked before any work: one line naming the flag and the problem."""
+    for name, flag in POSITIVE_OPTIONS.items():
+        value = source_options.get(name)
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise BadInput(source, f"{flag} {value:g} must be a positive number")
+    if sigma_limit is not None and not (math.isfinite(sigma_limit) and sigma_limit > 0):
+        raise BadInput(source, f"--sigma-limit {sigma_limit:g} must be a positive number")
+    if gripper_dims is not None and any(int(d) < 0 for d in gripper_dims):
+        raise BadInput(source, "--gripper-dims are 0-based action dimensions: none can be negative")
+
+
+def _check_gripper_dims(source: str, landing: Landing, gripper_dims) -> None:
+    wide = [int(d) for d in gripper_dims or () if int(d) >= landing.action_dim]
+    if wide:
+        raise BadInput(source, f"--gripper-dims {','.join(map(str, wide))}: the action has {landing.action_dim} "
+                               f"dimensions (0-{landing.action_dim - 1})")
+
+
+def _given(options: dict) -> bool:
+    return any(v is not None for k, v in options.items() if k != "source") or bool(options["source"])
 
 
 def _display_name(resolved: registry.Resolved) -> str:
@@ -125,7 +156,7 @@ def land(source: str, workspace=None, action_key: str | None = None, state_key: 
             ``obs_key_pos``, ``state_topic``, …); None values are unset.
     """
     source_options = {k: v for k, v in (source_options or {}).items() if v is not None}
-    adapter_options = {k: v for k, v in source_options.items() if k != "format"}
+    check_options(source, source_options, gripper_dims, sigma_limit)
     resolved = registry.resolve(source, source_options.get("format"))
     folder = ws.dataset_folder(ws.home(workspace), resolved.identity, _display_name(resolved))
     options = {"action_key": action_key, "state_key": state_key,
@@ -133,24 +164,36 @@ def land(source: str, workspace=None, action_key: str | None = None, state_key: 
                "sigma_limit": sigma_limit, "source": source_options}
     fingerprint = resolved.fingerprint()
     info_path = folder / ws.DATASET_JSON
-    if info_path.exists():
-        previous = json.loads(info_path.read_text())
-        if previous.get("fingerprint") == fingerprint and previous.get("options") == options:
-            return Landed(folder, previous, reused=True)
+    previous = json.loads(info_path.read_text()) if info_path.exists() else None
+    remembered = None
+    if previous and not _given(options) and _given(previous.get("options") or {"source": {}}):
+        # No option given: the source is read as it was last landed (the command says so).
+        options = remembered = previous["options"]
+        source_options = options["source"]
+        resolved = registry.resolve(source, source_options.get("format"))
+    if previous and previous.get("fingerprint") == fingerprint and previous.get("options") == options:
+        return Landed(folder, previous, reused=True, remembered=remembered)
     if on_step:
         on_step(f"landing {source}")
+    created = not folder.exists()
     folder.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{ws.STEPS_DIR}.", suffix=".tmp", dir=folder))
+    adapter_options = {k: v for k, v in source_options.items() if k != "format"}
     try:
-        landing = resolved.land(steps_dir=staging, action_key=action_key, state_key=state_key, on_step=on_step,
-                                **adapter_options)
+        landing = resolved.land(steps_dir=staging, action_key=options["action_key"],
+                                state_key=options["state_key"], on_step=on_step, **adapter_options)
+        _check_gripper_dims(source, landing, options["gripper_dims"])
         # From here the old landing is no longer valid: without dataset.json nothing reuses it.
         info_path.unlink(missing_ok=True)
         _swap_steps(folder, staging, landing)
+    except BaseException:
+        if created:  # a first landing that failed leaves no folder behind
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     ws.write_parquet(folder / ws.EPISODES_PARQUET, landing.episodes)
     ws.write_parquet(folder / ws.FINDINGS_PARQUET, _findings_table(landing))
     info = _dataset_json(resolved, landing, fingerprint, options)
     ws.write_json(info_path, info)
-    return Landed(folder, info, reused=False)
+    return Landed(folder, info, reused=False, remembered=remembered)

@@ -19,6 +19,7 @@ class Catalog:
     con: duckdb.DuckDBPyConnection
     reused_landing: bool
     materialisation: Materialisation = field(default_factory=Materialisation)
+    remembered: dict | None = None  # the landing options reused because the command gave none
 
     def close(self) -> None:
         self.con.close()
@@ -52,7 +53,7 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     folder, info = landed.folder, landed.info
     if landed.reused and _up_to_date(folder, info, registry):
         report = Materialisation(reused_columns=list(registry), reused_episodes=info["n_episodes"])
-        return Catalog(folder, info, catalog.connect(folder, read_only=True), True, report)
+        return Catalog(folder, info, catalog.connect(folder, read_only=True), True, report, landed.remembered)
 
     con, tmp = catalog.build_temporary(folder)
     try:
@@ -70,4 +71,5 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     info["macro_keys"] = {m.name: m.key for m in registry.values()}  # version:code hash of each definition
     info["catalog_signature"] = catalog.signature(registry)
     ws.write_json(folder / ws.DATASET_JSON, info)
-    return Catalog(folder, info, catalog.connect(folder, read_only=True), landed.reused, report)
+    return Catalog(folder, info, catalog.connect(folder, read_only=True), landed.reused, report,
+                   landed.remembered)

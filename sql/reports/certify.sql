@@ -22,6 +22,9 @@ measured AS (
     UNION ALL SELECT 'near_duplicate_fraction', 'dataset', near_duplicate_fraction,
                      (SELECT list(DISTINCT episode_b ORDER BY episode_b) FROM near_duplicates) FROM dataset_level
     UNION ALL SELECT 'short_episode_fraction', 'dataset', short_episode_fraction, NULL FROM dataset_level
+    UNION ALL SELECT 'failed_demo_fraction', 'dataset', failed_demo_fraction,
+                     (SELECT list(episode_index ORDER BY episode_index) FROM episodes WHERE NOT success)
+              FROM dataset_level
     UNION ALL SELECT 'short_for_policy_fraction', 'dataset', mean, ranked FROM per_metric
               WHERE metric = 'short_for_policy'
 )

@@ -1,0 +1,80 @@
+"""What a new user hit with prune and certify on the real datasets: a filter that rejects every
+episode, coresets rounded down to nothing, and failed demonstrations kept and certified."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+import calibra
+from calibra.cli.main import app
+from tests.conftest import NO_SHARED_DATA, SHARED_DATA
+
+pytestmark = pytest.mark.integration
+
+FRANKA = "isaaclab_hdf5_franka_stack_cube/datasets"
+
+
+def _path(name):
+    if not (SHARED_DATA / name).exists():
+        pytest.skip(NO_SHARED_DATA)
+    return str(SHARED_DATA / name)
+
+
+def _run(*args):
+    return CliRunner().invoke(app, list(args))
+
+
+@pytest.mark.parametrize("strategy", ["diversity", "kcenter", "facility-location"])
+def test_a_filter_that_rejects_everything_says_so(strategy):
+    result = _run("prune", _path("lerobot_v30_piper_act_grape"), "--keep", "0.3", "--quality-filter",
+                  "--min-ldlj", "0", "--strategy", strategy)
+    assert result.exit_code == 3
+    line = result.stderr.strip()
+    assert "\n" not in line and "Traceback" not in result.output
+    assert "rejects all 55 episodes" in line and "55 fail ldlj" in line and "--min-ldlj" in line
+
+
+def test_one_episode_keeps_one():
+    result = _run("prune", _path("lerobot_v30_seeed_rebot_b601"), "--keep", "0.3", "--json")
+    assert result.exit_code == 0
+    assert json.loads(result.stdout)["keep_episode_ids"] == [0]
+
+
+def test_a_tiny_fraction_rounds_up_to_one_episode():
+    result = _run("prune", _path("lerobot_v30_piper_act_grape"), "--keep", "0.001", "--json")
+    assert result.exit_code == 0
+    assert len(json.loads(result.stdout)["keep_episode_ids"]) == 1
+
+
+def test_failed_demonstrations_are_dropped_unless_kept():
+    with calibra.open(_path(FRANKA)) as ds:
+        failed = {r[0] for r in ds.con.execute("SELECT episode_index FROM episodes WHERE NOT success").fetchall()}
+        dropped = ds.prune(keep=0.3)
+        kept_too = ds.prune(keep=1.0, keep_failed=True, quality_filter=False)
+    assert len(failed) == 16
+    assert not failed & set(dropped["keep_episode_ids"]) and failed <= set(dropped["quality_fail_ids"])
+    assert all("failed_demo" in e["failed"] for e in dropped["episodes"] if e["episode_index"] in failed)
+    assert failed <= set(kept_too["keep_episode_ids"])
+
+
+def test_a_dataset_of_failures_is_not_certified():
+    result = _run("certify", _path(f"{FRANKA}/generated_dataset_small_failed.hdf5"), "--json")
+    report = json.loads(result.stdout)
+    assert result.exit_code == 2 and report["verdict"] == "NOT CERTIFIED"
+    assert "failed_demos" in [f["rule"] for f in report["failures"]]
+
+
+def test_successful_demonstrations_pass_the_failed_demo_rule():
+    report = json.loads(_run("certify", _path(f"{FRANKA}/generated_dataset_small.hdf5"), "--json").stdout)
+    rule = next(r for r in report["rules"] if r["rule"] == "failed_demos")
+    assert rule["value"] == 0 and rule["outcome"] == "pass"
+
+
+def test_landing_options_are_remembered():
+    bag = _path("mcap_rosbag2_sensor_msgs_testbag")
+    assert _run("land", bag, "--action-topic", "/joint_state").exit_code == 0
+    result = _run("query", bag, "SELECT count(*) AS n FROM episodes", "--format", "json")
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout) == [{"n": 1}]
+    assert "--action-topic /joint_state" in result.stderr
