@@ -1,9 +1,12 @@
--- references: the reference profiles (shipped, and the user's at $CALIBRA_HOME/references when the
--- catalog was built), one row each; reference_metrics: their per-metric mean, interval and spread.
-CREATE OR REPLACE VIEW "references" AS
+-- reference_profiles: the reference profiles (shipped, and the user's at $CALIBRA_HOME/references
+-- when the catalog was built), one row each; reference_metrics: their per-metric mean, interval
+-- and spread. "references", the old name, stays for SQL that quotes it (unquoted it is a keyword).
+CREATE OR REPLACE VIEW reference_profiles AS
 SELECT name, description, source, format, format_version, robot, control_mode, fps, action_dim, state_dim,
        n_episodes, n_frames, created, calibra_version, filename AS path
 FROM read_json({{ reference_files | sql_list }}, union_by_name = true, filename = true);
+
+CREATE OR REPLACE VIEW "references" AS SELECT * FROM reference_profiles;
 
 CREATE OR REPLACE VIEW reference_metrics AS
 SELECT r.name AS reference, m.key AS metric,

@@ -12,7 +12,7 @@ from rich.table import Table
 
 from calibra.cli import common
 from calibra.engine import workspace as ws
-from calibra.reports.query import run_sql, run_sql_all
+from calibra.reports.query import run_sql_all, run_user_sql
 
 FORMATS = ("table", "csv", "json", "parquet")
 
@@ -67,10 +67,13 @@ def query(
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write to FILE instead of stdout.")] = None,
     param: Annotated[list[str] | None, typer.Option(
         "--param", "-p", help="Bind $name: -p name=value (repeatable).")] = None,
+    allow_writes: Annotated[bool, typer.Option(
+        "--allow-writes", help="Let the SQL read and write any file (COPY … TO, read_csv of other files).")] = False,
     src: common.SourceArgs | None = None,
 ) -> None:
     """Run SQL over a dataset's views: steps, episodes, episode_metrics, dataset_metrics,
-    flags, outliers, findings, timing, metrics_catalog.
+    flags, outliers, findings, timing, metrics_catalog. The SQL is read-only: it reads the
+    dataset's own files and writes none (--allow-writes lifts that).
 
     Example: calibra query ./my_dataset "SELECT episode_index, jitter_cv FROM episode_metrics
     ORDER BY 2 DESC LIMIT 5" --format json
@@ -90,8 +93,8 @@ def query(
             raise typer.BadParameter(f"'{item}' is not name=value", param_hint="--param")
         params[name] = value
     if all_datasets:
-        table = run_sql_all(src.workspace, sql, params)
+        table = run_sql_all(src.workspace, sql, params, allow_writes)
     else:
         with common.opened(dataset, src) as ds:
-            table = run_sql(ds.con, sql, params)
+            table = run_user_sql(ds.con, ds.workspace, ds.info, sql, params, allow_writes)
     _write(table, fmt, out)

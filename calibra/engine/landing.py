@@ -127,6 +127,12 @@ def _dataset_json(resolved, landing: Landing, fingerprint: str, options: dict) -
     }
 
 
+def _landed_files(folder: Path, landing: Landing) -> list[str]:
+    """What landing wrote, relative to the folder: episodes, findings and any steps/ it converted."""
+    written = [str(p.relative_to(folder)) for p in map(Path, landing.data_files) if folder in p.parents]
+    return [ws.EPISODES_PARQUET, ws.FINDINGS_PARQUET, *written]
+
+
 def _swap_steps(folder: Path, staging: Path, landing: Landing) -> None:
     """Move freshly written steps/ into place (or drop the old one when this format writes none)."""
     final = folder / ws.STEPS_DIR
@@ -171,7 +177,8 @@ def land(source: str, workspace=None, action_key: str | None = None, state_key: 
         options = remembered = previous["options"]
         source_options = options["source"]
         resolved = registry.resolve(source, source_options.get("format"))
-    if previous and previous.get("fingerprint") == fingerprint and previous.get("options") == options:
+    if (previous and previous.get("fingerprint") == fingerprint and previous.get("options") == options
+            and ws.stamps_match(folder, previous.get("landing_stamps"))):
         return Landed(folder, previous, reused=True, remembered=remembered)
     if on_step:
         on_step(f"landing {source}")
@@ -195,5 +202,6 @@ def land(source: str, workspace=None, action_key: str | None = None, state_key: 
     ws.write_parquet(folder / ws.EPISODES_PARQUET, landing.episodes)
     ws.write_parquet(folder / ws.FINDINGS_PARQUET, _findings_table(landing))
     info = _dataset_json(resolved, landing, fingerprint, options)
+    info["landing_stamps"] = ws.stamps(folder, _landed_files(folder, landing))
     ws.write_json(info_path, info)
     return Landed(folder, info, reused=False, remembered=remembered)

@@ -25,13 +25,17 @@ class Catalog:
         self.con.close()
 
 
+# What a catalog build writes (the coreset is prune's, read by a view).
+BUILT_FILES = (ws.CATALOG_DB, ws.EPISODE_METRICS_PARQUET, ws.DATASET_METRICS_PARQUET, ws.NEAR_DUPLICATES_PARQUET,
+               ws.EPISODE_NEIGHBOURS_PARQUET, ws.CORESET_PARQUET)
+
+
 def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
-    return (
-        info.get("catalog_signature") == catalog.signature(registry)
-        and all((folder / name).exists() for name in
-                (ws.CATALOG_DB, ws.EPISODE_METRICS_PARQUET, ws.DATASET_METRICS_PARQUET,
-                 ws.NEAR_DUPLICATES_PARQUET))
-    )
+    # A file changed since the build (overwritten by a user's COPY, say) makes the catalog rebuild:
+    # the materialiser then recomputes whatever it cannot read.
+    return (info.get("catalog_signature") == catalog.signature(registry)
+            and all((folder / name).exists() for name in BUILT_FILES[:4])
+            and ws.stamps_match(folder, info.get("catalog_stamps")))
 
 
 def open_catalog(source: str, workspace=None, action_key=None, state_key=None, on_step=None,
@@ -70,6 +74,7 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     info["macro_versions"] = {m.name: m.version for m in registry.values()}
     info["macro_keys"] = {m.name: m.key for m in registry.values()}  # version:code hash of each definition
     info["catalog_signature"] = catalog.signature(registry)
+    info["catalog_stamps"] = ws.stamps(folder, BUILT_FILES)
     ws.write_json(folder / ws.DATASET_JSON, info)
     return Catalog(folder, info, catalog.connect(folder, read_only=True), landed.reused, report,
                    landed.remembered)

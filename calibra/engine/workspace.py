@@ -88,6 +88,23 @@ def read_parquet_metadata(path: Path, key: str):
     return json.loads(raw) if raw is not None else None
 
 
+def stamps(folder: Path, names) -> dict[str, list[int]]:
+    """Size and modification time of each file ``names`` (relative to ``folder``) that exists: what
+    calibra wrote, so a file changed behind its back (a user's COPY … TO, an editor) is noticed."""
+    out = {}
+    for name in names:
+        try:
+            st = (folder / name).stat()
+        except OSError:
+            continue
+        out[str(name)] = [st.st_size, st.st_mtime_ns]
+    return out
+
+
+def stamps_match(folder: Path, recorded: dict | None) -> bool:
+    return bool(recorded) and stamps(folder, recorded) == recorded
+
+
 def temp_path_beside(path: Path) -> Path:
     """A fresh temporary name in ``path``'s folder, for a writer that must rename at the end."""
     tmp = _temp_beside(path)

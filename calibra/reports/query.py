@@ -1,5 +1,11 @@
-"""Ad-hoc SQL over a dataset's catalog, or over every landed dataset at once."""
+"""Ad-hoc SQL over a dataset's catalog, or over every landed dataset at once.
 
+A user's SQL reads what the views read and nothing else: the connection is read-only, may open
+only the dataset's own folders (workspace, source, shipped references) and cannot change that;
+COPY and EXPORT, the statements that write files, are refused unless writes are allowed.
+"""
+
+import json
 from pathlib import Path
 
 import duckdb
@@ -8,6 +14,9 @@ import pyarrow as pa
 from calibra.engine import catalog
 from calibra.engine import workspace as ws
 from calibra.errors import QueryError
+from calibra.resources import data_dir
+
+WRITING_STATEMENTS = {duckdb.StatementType.COPY, duckdb.StatementType.EXPORT}
 
 
 def run_sql(con: duckdb.DuckDBPyConnection, sql: str, params: dict | None = None) -> pa.Table:
@@ -21,13 +30,54 @@ def run_sql(con: duckdb.DuckDBPyConnection, sql: str, params: dict | None = None
         raise QueryError(str(exc).strip()) from None
 
 
-def run_sql_all(workspace, sql: str, params: dict | None = None) -> pa.Table:
-    """Run ``sql`` on every landed dataset; the rows gain a leading ``dataset`` column."""
+def readable_folders(folder: Path, info: dict) -> list[str]:
+    """Every folder the views of a dataset read: its workspace folder, the source, the folders of
+    its step files, the shipped and the user's reference profiles and claims."""
+    home = folder.parents[1]
+    places = {folder, Path(info["root"]), home / "references", data_dir("references"), data_dir("claims")}
+    places.update(Path(f).parent for f in info["steps"]["files"])
+    return sorted(str(p.resolve()).rstrip("/") + "/" for p in places)
+
+
+def sandbox(con: duckdb.DuckDBPyConnection, folder: Path, info: dict) -> None:
+    """Let ``con`` read only the dataset's own folders, for good: nothing else on disk or the
+    network, and no setting can be changed back."""
+    folders = ", ".join("'" + f.replace("'", "''") + "'" for f in readable_folders(folder, info))
+    con.execute(f"SET allowed_directories = [{folders}]")
+    con.execute("SET enable_external_access = false")
+    con.execute("SET lock_configuration = true")
+
+
+def check_read_only(sql: str, allow_writes: bool) -> None:
+    """Refuse COPY … TO and EXPORT DATABASE unless writes are allowed."""
+    if allow_writes:
+        return
+    try:
+        kinds = {s.type for s in duckdb.extract_statements(sql)}
+    except duckdb.Error as exc:
+        raise QueryError(str(exc).strip()) from None
+    if kinds & WRITING_STATEMENTS:
+        raise QueryError("calibra query is read-only: COPY and EXPORT write files (use --format csv/json/parquet "
+                         "--out FILE, or pass --allow-writes)")
+
+
+def run_user_sql(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, sql: str, params: dict | None = None,
+                 allow_writes: bool = False) -> pa.Table:
+    """A user's SQL on a dataset's catalog: sandboxed unless ``allow_writes``."""
+    check_read_only(sql, allow_writes)
+    if not allow_writes:
+        sandbox(con, folder, info)
+    return run_sql(con, sql, params)
+
+
+def run_sql_all(workspace, sql: str, params: dict | None = None, allow_writes: bool = False) -> pa.Table:
+    """Run a user's ``sql`` on every landed dataset; the rows gain a leading ``dataset`` column."""
     tables = []
     for folder in ws.landed_folders(ws.home(workspace)):
+        info = json.loads((folder / ws.DATASET_JSON).read_text())
         con = catalog.connect(Path(folder), read_only=True)
         try:
-            t = run_sql(con, sql, params)
+            t = run_user_sql(con, Path(folder), info, sql, params, allow_writes)
         finally:
             con.close()
         tables.append(t.add_column(0, "dataset", pa.array([folder.name] * t.num_rows, pa.string())))

@@ -117,7 +117,7 @@ def test_the_catalog_views_show_the_registry_with_the_same_confidence(make_datas
 
     with calibra.open(make_dataset(n_episodes=4)) as ds:
         rows = {r["id"]: r for r in ds.sql("SELECT id, confidence, supporting FROM claims").to_dicts()}
-        names = set(ds.sql('SELECT name FROM "references"')["name"].to_list())
+        names = set(ds.sql("SELECT name FROM reference_profiles")["name"].to_list())
         metrics = ds.sql("SELECT count(*) AS n FROM reference_metrics WHERE metric = 'jitter_cv'")["n"][0]
     found = registry.load_all()
     assert {c["id"]: registry.confidence(c) for c in found} == {i: r["confidence"] for i, r in rows.items()}
