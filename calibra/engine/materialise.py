@@ -417,7 +417,7 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
             ids, columns = runner.run(None, stale_rel, [], set(), k, False)
             report.passes += 1
         merge(_python_frame(ids, columns, python), [m.name for m in stale_rel], [])
-    else:
+    if fresh_rel:  # only where no episode changed (else every relative column is stale): old rows
         merge(None, [], [m.name for m in fresh_rel])
     runner.kept = None
 

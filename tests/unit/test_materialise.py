@@ -58,6 +58,9 @@ def _edit(path, old, new):
     ("smoothness/ldlj.py", "return ldlj_batch(f.action_velocity)", "return 2 * ldlj_batch(f.action_velocity)", "ldlj"),
     ("temporal/jitter_cv.sql", "stddev_samp(dt) / nullif(avg(dt), 0)", "2 * stddev_samp(dt) / nullif(avg(dt), 0)",
      "jitter_cv"),
+    # a relative metric (read over the dataset's ranges) beside others that are reused
+    ("coverage/action_entropy_bits_per_dim.py", "return dataset_range_entropy(",
+     "return 2 * dataset_range_entropy(", "action_entropy_bits_per_dim"),
 ])
 def test_an_edited_definition_is_recomputed_without_a_version_bump(make_dataset, tmp_path, file, old, new, metric):
     root = make_dataset()

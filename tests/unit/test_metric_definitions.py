@@ -113,3 +113,17 @@ def test_a_chunk_of_episodes_equals_one_episode_at_a_time():
         alone = np.array([np.ravel(metrics.compute(m.name, timestamps=t, action=x, state=s, fps=30.0))
                           for x, s, t in zip(xs, ss, ts, strict=True)]).reshape(b.n, -1)
         assert np.allclose(together, alone, equal_nan=True), m.name
+
+
+def test_clipping_ignores_binary_parked_and_resting_dimensions():
+    x, _ = _reach()
+    n = len(x)
+    binary = np.c_[x, np.where(np.arange(n) % 40 < 20, -1.0, 1.0)]  # a two-valued command
+    parked = np.c_[x, np.r_[np.zeros(n - 10), np.linspace(0, 0.1, 10)]]  # an unused joint, one twitch
+    rest = np.r_[np.repeat(x[:1], 20, axis=0), x, np.repeat(x[-1:], 20, axis=0)]  # still before and after
+    base = metrics.compute_clipping_fraction(x)
+    assert metrics.compute_clipping_fraction(binary) == base
+    assert metrics.compute_clipping_fraction(parked) == base
+    assert metrics.compute_clipping_fraction(rest) == base
+    clipped = np.minimum(x, np.quantile(x, 0.8, axis=0))
+    assert metrics.compute_clipping_fraction(np.c_[clipped, binary[:, -1]]) > 0.15

@@ -1,5 +1,6 @@
-"""What a new user hit with prune and certify on the real datasets: a filter that rejects every
-episode, coresets rounded down to nothing, and failed demonstrations kept and certified."""
+"""What a new user hit on the real datasets: a filter that rejects every episode, coresets rounded
+down to nothing, failed demonstrations kept and certified, binary dimensions read as clipping,
+rates pooled over episodes that disagree, and options forgotten between commands."""
 
 import json
 
@@ -78,3 +79,13 @@ def test_landing_options_are_remembered():
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout) == [{"n": 1}]
     assert "--action-topic /joint_state" in result.stderr
+
+
+@pytest.mark.parametrize("name", [f"{FRANKA}/dataset.hdf5", "lerobot_v30_reachy2_apple_storage",
+                                  "rlds_bridge_v2_octo_debug", "lerobot_v21_so101_bimanual_cloth"])
+def test_binary_and_parked_dimensions_are_not_clipping(name):
+    # These read 1.0, 0.98, 0.72 and 0.73 when every frame of a binary, parked or resting
+    # dimension at its extreme counted as a command pinned at its limit.
+    with calibra.open(_path(name)) as ds:
+        mean = ds.con.execute("SELECT avg(clipping_fraction) FROM episode_metrics").fetchall()[0][0]
+    assert mean < 0.05
