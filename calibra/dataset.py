@@ -114,11 +114,18 @@ class Dataset:
         """The Markdown quality card (``markdown``) with the verdict and score it shows."""
         return card_report.card(self._cat, self._reference(reference), policy, control_mode)
 
-    def prune(self, keep: float = 0.3, strategy: str = "diversity", **options) -> dict:
-        """Choose a coreset (``calibra prune --json`` prints exactly this); see calibra.coreset.prune."""
-        from calibra.coreset.prune import prune
+    def prune(self, keep: float = 0.3, strategy: str = "diversity", export=None, export_version: str | None = None,
+              **options) -> dict:
+        """Choose a coreset (``calibra prune --json`` prints exactly this; see calibra.coreset.prune)
+        and keep it as the ``coreset`` table; with ``export``, also write it as a LeRobot dataset
+        there first (a failed export keeps the previous coreset table)."""
+        from calibra.coreset.prune import choose, write_table
 
-        return prune(self._cat, keep=keep, strategy=strategy, **options)
+        result = choose(self._cat, keep=keep, strategy=strategy, **options)
+        if export is not None:
+            result["export"] = self.export(result["keep_episode_ids"], export, export_version)
+        write_table(self._cat, result)
+        return result
 
     def diagnose_regime(self) -> dict:
         """LOW / MODERATE / HIGH noise (contact or not), why, and the prune configuration to use."""

@@ -25,6 +25,9 @@ FILE_FRAMES = 2_000_000  # frames per steps file before the next one is started
 ASSUMED_FPS = 20.0
 
 
+# Episode rates within this ratio of each other are one dataset rate (recorder rounding, jitter).
+RATES_AGREE = 1.05
+
 @dataclass
 class EpisodeRecord:
     """One episode read from a source, in source precision; ``state``/``timestamp`` may be absent."""
@@ -39,6 +42,7 @@ class EpisodeRecord:
     declared_length: int | None = None
     success: bool | None = None
     split: str | None = None
+    fps: float | None = None  # the episode's own rate where the source's episodes run at different rates
 
 
 def _vectors(values: np.ndarray) -> pa.Array:
@@ -121,6 +125,7 @@ class StepsWriter:
             "source_key": digest.hexdigest()[:16],  # content, so an unchanged episode is never recomputed
             "success": ep.success,
             "split": ep.split,
+            "fps": ep.fps,
         })
 
     def _append(self, table: pa.Table, ep: EpisodeRecord) -> None:
@@ -177,7 +182,7 @@ class StepsWriter:
             "episode_index": pa.array([r["episode_index"] for r in rows], pa.int64()),
             "n_frames": pa.array([r["n_frames"] for r in rows], pa.int64()),
             "duration_s": pa.array([r["duration_s"] for r in rows], pa.float64()),
-            "fps": pa.array([self.fps] * len(rows), pa.float64()),
+            "fps": pa.array([r["fps"] or self.fps for r in rows], pa.float64()),
             "task": pa.array([r["task"] for r in rows], pa.string()),
             "declared_length": pa.array([r["declared_length"] for r in rows], pa.int64()),
             "source_file": pa.array([r["source_file"] for r in rows], pa.string()),

@@ -212,7 +212,7 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
         raise BadInput(files[0], f"has no topic '{split_topic}' for --split-topic")
     findings: list[Finding] = []
     writer = canonical.StepsWriter(steps_dir, float(fps) if fps else 1.0)
-    state = _Stream(writer, findings, split_gap_s)
+    state = _Stream(writer, findings, split_gap_s, declared=bool(fps))
     decode = _Decoder()
     for i, path in enumerate(files):
         if on_step:
@@ -249,9 +249,17 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
         raise BadInput(root, f"no frame on {state_topic} has a command on {action_topic} at or before it")
     if not fps:
         writer.fps = state.estimated_fps()
-        findings.append(Finding("fps_estimated", INFO,
-                                f"fps {writer.fps:.3g} Hz is the median rate of {state_topic}; pass --fps to declare "
-                                "the nominal rate"))
+        rates = state.rates()
+        if rates and max(rates) > canonical.RATES_AGREE * min(rates):
+            shown = ", ".join(f"{r:.3g}" for r in rates[:10]) + (" …" if len(rates) > 10 else "")
+            findings.append(Finding("fps_differs", WARNING,
+                                    f"the episodes run at different rates ({shown} Hz on {state_topic}): there is no "
+                                    "single dataset rate, so each episode is measured against its own; pass --fps "
+                                    "to declare one"))
+        else:
+            findings.append(Finding("fps_estimated", INFO,
+                                    f"fps {writer.fps:.3g} Hz is the median rate of {state_topic}; pass --fps to "
+                                    "declare the nominal rate"))
     if state.skipped:
         findings.append(Finding("no_command_yet", INFO,
                                 f"{state.skipped} frame(s) on {state_topic} came before any command on "
@@ -273,8 +281,10 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
 class _Stream:
     """Accumulates one episode of state and action messages and hands it to the writer."""
 
-    def __init__(self, writer: canonical.StepsWriter, findings: list[Finding], split_gap_s: float | None):
+    def __init__(self, writer: canonical.StepsWriter, findings: list[Finding], split_gap_s: float | None,
+                 declared: bool = False):
         self.writer, self.findings = writer, findings
+        self.declared = declared  # --fps given: every episode runs at it
         self.gap_ns = int(split_gap_s * 1e9) if split_gap_s else None
         self.current = _Episode()
         self.index = self.frames_seen = self.skipped = 0
@@ -346,14 +356,19 @@ class _Stream:
             picked = [values[i] for i in rows]
             if all(v is not None for v in picked):
                 extras[name] = np.stack(picked)
-        if len(t) > 1:
-            self.median_dts.append(float(np.median(np.diff(t))) / 1e9)
+        median_dt = float(np.median(np.diff(t))) / 1e9 if len(t) > 1 else 0.0
+        if median_dt > 0:
+            self.median_dts.append(median_dt)
         self.writer.add(canonical.EpisodeRecord(
             episode_index=self.index, action=action, state=state, timestamp=(t - t[0]) / 1e9, extras=extras,
-            source_file=rel,
+            source_file=rel, fps=1.0 / median_dt if median_dt > 0 and not self.declared else None,
         ))
         self.index += 1
 
     def estimated_fps(self) -> float:
         dts = [d for d in self.median_dts if d > 0]
         return 1.0 / float(np.median(dts)) if dts else 1.0
+
+    def rates(self) -> list[float]:
+        """Each episode's own rate (1 / its median interval)."""
+        return [1.0 / d for d in self.median_dts if d > 0]

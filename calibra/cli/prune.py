@@ -86,9 +86,7 @@ def prune(
     with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.prune(keep=keep, strategy=strategy, thresholds=thresholds, quality_filter=quality_filter,
                           quality_only=quality_only, policy=policy, entropy_weight=entropy_weight, seed=seed,
-                          keep_failed=keep_failed)
-        if export:
-            result["export"] = ds.export(result["keep_episode_ids"], export, export_version)
+                          keep_failed=keep_failed, export=export, export_version=export_version)
     if out:
         ws.write_text(out, common.to_json(result) + "\n")
     if json_out:

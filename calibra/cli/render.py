@@ -17,11 +17,18 @@ def fmt(value, digits: int = 4) -> str:
     return str(value)
 
 
+def _rate(d: dict) -> str:
+    if d["fps"] is not None:
+        return fmt(d["fps"])
+    rates = d.get("episode_fps") or {}
+    return f"{fmt(rates.get('min'), 3)}–{fmt(rates.get('max'), 3)} (differs by episode)"
+
+
 def summary_panel(d: dict) -> Panel:
     lines = [
         f"[bold]{d['name']}[/]  ({d['format']} {d['format_version']}, robot {d.get('robot') or 'unknown'})",
         f"source     {d['source']}",
-        f"episodes   {d['n_episodes']:,}    frames {d['n_frames']:,}    fps {fmt(d['fps'])}",
+        f"episodes   {d['n_episodes']:,}    frames {d['n_frames']:,}    fps {_rate(d)}",
         f"action     '{d['action_key']}' ({d['action_dim']}-D)    "
         f"state '{d['state_key'] or 'none'}' ({d['state_dim'] or 0}-D)",
     ]

@@ -18,6 +18,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from calibra.adapters import canonical
 from calibra.adapters import lerobot_layout as layout
 from calibra.engine import catalog
 from calibra.engine import workspace as ws
@@ -122,7 +123,20 @@ def _steps_frames(cat: Catalog, kept: list[int], tasks: dict[str, int]):
         yield ep, pa.table(columns)
 
 
-def _steps_info(cat: Catalog, tasks: dict[str, int]) -> dict:
+def _export_rate(cat: Catalog, episodes: list[int]) -> float:
+    """The one rate of the exported episodes: LeRobot declares a single fps for a dataset."""
+    rates = run_sql(cat.con, "SELECT DISTINCT episode_index, fps FROM episodes WHERE list_contains($e, episode_index)",
+                    {"e": [int(e) for e in episodes]})["fps"].to_pylist()
+    rates = [r for r in rates if r] or [cat.info["fps"]]
+    low, high = min(rates), max(rates)
+    if high > canonical.RATES_AGREE * low:
+        raise BadInput(cat.info["source"], f"the episodes to export run at {low:.3g} to {high:.3g} Hz and a LeRobot "
+                                           "dataset has one fps: export episodes of one rate (the episodes view "
+                                           "has each one's fps), or land with --fps to declare one")
+    return float(sorted(rates)[len(rates) // 2])
+
+
+def _steps_info(cat: Catalog, tasks: dict[str, int], episodes: list[int]) -> dict:
     """meta/info.json for a dataset made from the steps view."""
     info = cat.info
     features = {"action": {"dtype": "float32", "shape": [info["action_dim"]], "names": None}}
@@ -131,7 +145,7 @@ def _steps_info(cat: Catalog, tasks: dict[str, int]) -> dict:
     for name, dtype in (("timestamp", "float32"), ("frame_index", "int64"), ("episode_index", "int64"),
                         ("index", "int64"), ("task_index", "int64")):
         features[name] = {"dtype": dtype, "shape": [1], "names": None}
-    return {"codebase_version": "v3.0", "robot_type": info.get("robot"), "fps": info["fps"],
+    return {"codebase_version": "v3.0", "robot_type": info.get("robot"), "fps": _export_rate(cat, episodes),
             "chunks_size": CHUNKS_SIZE, "features": features,
             "calibra_source": {"source": info["source"], "format": info["format"]}}
 
@@ -189,7 +203,8 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
                          if r["task"]})
     step_tasks = {t: i for i, t in enumerate(task_names)}
     # Another format is written from the steps view: action, state, timestamps, task.
-    source_info = json.loads((root / layout.INFO_PATH).read_text()) if lerobot else _steps_info(cat, step_tasks)
+    source_info = (json.loads((root / layout.INFO_PATH).read_text()) if lerobot
+                   else _steps_info(cat, step_tasks, episodes))
     source_version = ("v3.0" if info_json["format_version"] == "v3.0" else "v2.1") if lerobot else "v3.0"
     version = version or source_version
     out = Path(out)

@@ -69,13 +69,6 @@ def _select(strategy: str, X: np.ndarray, k: int, rng, weights, cat: Catalog, po
     return {"order": order, **info}
 
 
-def prune(cat: Catalog, **options) -> dict:
-    """Choose a coreset (see :func:`choose`), write it to the workspace as the coreset table, return it."""
-    result = choose(cat, **options)
-    write_table(cat, result)
-    return result
-
-
 def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresholds: Thresholds | None = None,
            quality_filter: bool | None = None, quality_only: bool = False, policy: str | None = None,
            entropy_weight: float = DEFAULT_ENTROPY_WEIGHT, seed: int = 0, candidates: list[int] | None = None,

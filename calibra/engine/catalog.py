@@ -42,6 +42,7 @@ def view_context(folder: Path, info: dict) -> dict:
         "extra_columns": info["steps"]["extra_columns"],
         "union_by_name": "true" if info["steps"].get("union_by_name", True) else "false",
         "period": 1.0 / float(info["fps"]),
+        "rates_differ": bool(info.get("rates_differ")),
         "gripper_dims": "[" + ", ".join(str(d + 1) for d in info.get("gripper_dims", [])) + "]",  # 1-based
         "jerk_sigma": float(info["options"].get("sigma_limit") or DEFAULT_JERK_SIGMA),
         "action_dim": int(info.get("action_dim") or 0),

@@ -70,8 +70,9 @@ class Chunk:
                      np.concatenate([c.t for c in chunks]), {r: None for r in ROLES},
                      {r: np.zeros(0, dtype=bool) for r in ROLES}, np.concatenate([c.frame for c in chunks]), extra)
 
-    def clock(self, period: float) -> pa.Table:
-        """The chunk's rows as the step_intervals view has them: the SQL macros' input."""
+    def clock(self, period) -> pa.Table:
+        """The chunk's rows as the step_intervals view has them: the SQL macros' input. ``period``
+        is the dataset's, or an array of each episode's own."""
         n = self.t.size
         first = sg.first_in_episode(self.seg)
         dt = np.r_[np.nan, np.diff(self.t)] if n else np.zeros(0)
@@ -82,7 +83,7 @@ class Chunk:
             "timestamp": pa.array(self.t, pa.float64()),
             "camera_timestamps": cameras if cameras is not None else pa.nulls(n, pa.list_(pa.float64())),
             "dt": pa.array(dt, pa.float64(), mask=first),  # NULL on each episode's first frame
-            "period": pa.array(np.full(n, period), pa.float64()),
+            "period": pa.array(period[self.seg] if np.ndim(period) else np.full(n, period), pa.float64()),
         })
 
     @property
@@ -308,7 +309,7 @@ def _column(values: np.ndarray, usable: np.ndarray, vector: bool) -> Column:
 
 
 def run_sql_metrics(chunk: Chunk, metrics: list[Macro], cursor: duckdb.DuckDBPyConnection,
-                    period: float) -> dict[str, Column]:
+                    period) -> dict[str, Column]:
     """SQL macros over ``step_intervals`` run by DuckDB on one chunk's clock (``Chunk.clock``):
     the same macro and pass as over the whole view, without a window sorting every frame of the
     dataset (that held about 110 MB per million frames)."""

@@ -17,7 +17,7 @@ import math
 import pyarrow as pa
 
 from calibra import __version__
-from calibra.adapters import registry
+from calibra.adapters import canonical, registry
 from calibra.adapters.base import Landing
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
@@ -91,6 +91,11 @@ def _gripper_dims(landing: Landing, requested) -> list[int]:
     return [i for i, name in enumerate(names or []) if "gripper" in name.lower()]
 
 
+def _rates_differ(episodes: pa.Table) -> bool:
+    rates = [r for r in episodes["fps"].to_pylist() if r]
+    return bool(rates) and max(rates) > canonical.RATES_AGREE * min(rates)
+
+
 def _dataset_json(resolved, landing: Landing, fingerprint: str, options: dict) -> dict:
     n_frames = sum(landing.episodes["n_frames"].to_pylist())
     return {
@@ -104,6 +109,9 @@ def _dataset_json(resolved, landing: Landing, fingerprint: str, options: dict) -
         "fingerprint": fingerprint,
         "options": options,
         "fps": landing.fps,
+        # Where the episodes run at different rates (each episode's own in episodes.parquet), no
+        # single rate is declared: the clock metrics measure each episode against its own.
+        "rates_differ": _rates_differ(landing.episodes),
         "robot": landing.robot,
         "control_mode": "unknown",
         "features": [asdict(f) for f in landing.features],

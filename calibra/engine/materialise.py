@@ -66,6 +66,15 @@ class Materialisation:
         return {**self.__dict__, "reasons": dict(self.reasons)}
 
 
+def _periods(folder: Path, info: dict) -> dict[int, float] | None:
+    """episode -> 1 / its own rate, where the episodes run at different rates (else None: one period)."""
+    if not info.get("rates_differ"):
+        return None
+    t = pq.read_table(folder / ws.EPISODES_PARQUET, columns=["episode_index", "fps"])
+    return {int(e): 1.0 / r if r else float("nan")
+            for e, r in zip(t["episode_index"].to_pylist(), t["fps"].to_pylist(), strict=True)}
+
+
 def _previous(path: Path):
     import polars as pl  # imported on use: the warm path never materialises
 
@@ -114,8 +123,9 @@ class PythonPass:
     """The per-chunk metrics over some episodes (Python metrics, and SQL macros over the
     step_intervals clock): one read of the frames, chunk by chunk."""
 
-    def __init__(self, con, roles: tuple[str, ...], options: Options):
+    def __init__(self, con, roles: tuple[str, ...], options: Options, periods: dict[int, float] | None = None):
         self.con, self.roles, self.options = con, roles, options
+        self.periods = periods  # episode -> its own period, where the episodes run at different rates
         self.kept: list[kernels.Chunk] | None = []
         self._size = 0
         self.extra: tuple[str, ...] = ()
@@ -176,6 +186,8 @@ class PythonPass:
             if clocks and (sql_everyone or sql_dirty):
                 group = kernels.Chunk.join(clocks)
                 period = 1.0 / self.options.fps if self.options.fps else float("nan")
+                if self.periods is not None:
+                    period = np.array([self.periods.get(int(e), np.nan) for e in group.ids])
                 found = kernels.run_sql_metrics(group, sql_everyone + sql_dirty, self.cursor(), period)
                 only = np.isin(group.ids, list(dirty))
                 for metric in sql_everyone + sql_dirty:
@@ -270,7 +282,7 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
     # What every value depends on besides the episode's own files (which source_key covers) and
     # its macro's own code (which each column's key covers): the engine code that feeds them.
     context = _key([info["steps"]["columns"], info["options"], info["fps"], info.get("gripper_dims"),
-                    kernels.ENGINE_HASH])
+                    info.get("rates_differ", False), kernels.ENGINE_HASH])
     path = folder / ws.EPISODE_METRICS_PARQUET
     result, constants, changed = _materialise_table(con, path, macros, current, context, info, report, on_step)
     if changed or not (folder / ws.DATASET_METRICS_PARQUET).exists():
@@ -366,7 +378,7 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
     python = [m for m in macros.values() if m.view == PYTHON_VIEW]
     clock = [m for m in macros.values() if m.view == CLOCK_VIEW]
     options = options_of(info)
-    runner = PythonPass(con, kernels.ROLES, options)  # both roles always: the moments need them
+    runner = PythonPass(con, kernels.ROLES, options, _periods(path.parent, info))  # both roles: the moments
     absolute = [m for m in python if not m.relative] + [m for m in clock if not m.relative]
     relative = [m for m in python if m.relative]
     if any(m.relative for m in clock):

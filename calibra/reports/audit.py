@@ -24,6 +24,12 @@ def _clean(value):
     return value
 
 
+def _episode_rates(cat: Catalog) -> dict:
+    """The lowest and highest rate of an episode (the same where the dataset has one rate)."""
+    low, high = cat.con.execute("SELECT min(fps), max(fps) FROM episodes").fetchall()[0]
+    return {"min": low, "max": high}
+
+
 def summary(cat: Catalog) -> dict:
     info = cat.info
     return {
@@ -34,7 +40,8 @@ def summary(cat: Catalog) -> dict:
         "format_version": info["format_version"],
         "revision": info.get("revision"),
         "robot": info.get("robot"),
-        "fps": info["fps"],
+        "fps": None if info.get("rates_differ") else info["fps"],  # no one rate where the episodes differ
+        "episode_fps": _episode_rates(cat),
         "n_episodes": info["n_episodes"],
         "n_frames": info["n_frames"],
         "action_key": info["action_key"],

@@ -89,3 +89,28 @@ def test_binary_and_parked_dimensions_are_not_clipping(name):
     with calibra.open(_path(name)) as ds:
         mean = ds.con.execute("SELECT avg(clipping_fraction) FROM episode_metrics").fetchall()[0][0]
     assert mean < 0.05
+
+
+LBX = "mcap_franka_fr3_lbx_teach"
+
+
+def test_bags_at_different_rates_declare_no_dataset_rate():
+    with calibra.open(_path(LBX)) as ds:
+        rates = [r[0] for r in ds.con.execute("SELECT fps FROM episodes ORDER BY episode_index").fetchall()]
+        report = ds.audit()
+        offsets = [r[0] for r in ds.con.execute("SELECT grid_offset_s FROM episode_metrics").fetchall()]
+    assert rates == pytest.approx([9.95, 1.99, 1.99, 4.97], rel=0.01)  # each bag's own rate, not one pooled
+    assert report["dataset"]["fps"] is None
+    assert "fps_differs" in [f["check"] for f in report["findings"]]
+    assert max(offsets) < 0.01  # each episode on its own grid (0.55 s off when measured against 2.84 Hz)
+
+
+def test_an_export_needs_one_rate(tmp_path):
+    mixed = _run("prune", _path(LBX), "--keep", "1.0", "--export", str(tmp_path / "mixed"))
+    assert mixed.exit_code == 3 and "one fps" in mixed.stderr
+    assert not (tmp_path / "mixed").exists()
+    with calibra.open(_path(LBX)) as ds:
+        ds.export([1, 2], tmp_path / "slow")
+    assert json.loads((tmp_path / "slow/meta/info.json").read_text())["fps"] == pytest.approx(1.99, rel=0.01)
+    again = json.loads(_run("audit", str(tmp_path / "slow"), "--json").stdout)
+    assert "fps_mismatch" not in [f["check"] for f in again["findings"]]

@@ -138,10 +138,11 @@ def test_mcap_json_bags_one_episode_per_bag():
         np.testing.assert_allclose(steps[i]["t"], (t - t[0]) / 1e9, rtol=0, atol=1e-12)
 
 
-def test_rosbag2_cdr_bag_needs_a_named_command_topic():
+def test_rosbag2_cdr_bag_needs_a_named_command_topic(tmp_path):
     _need(TESTBAG)
     pytest.importorskip("mcap_ros2", reason="the mcap extra is not installed")
-    result = CliRunner().invoke(app, ["land", str(TESTBAG)])
+    # A workspace of its own: where the bag was landed with --action-topic, that is remembered.
+    result = CliRunner().invoke(app, ["land", str(TESTBAG), "--workspace", str(tmp_path)])
     assert result.exit_code == 3
     assert "no command topic" in result.stderr and "/joint_state" in result.stderr
     with calibra.open(TESTBAG, source_options={"action_topic": "/joint_state"}) as ds:

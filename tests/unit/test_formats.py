@@ -222,9 +222,7 @@ def test_an_interrupted_landing_leaves_nothing_that_looks_finished(episodes, tmp
     monkeypatch.setattr(canonical.StepsWriter, "add", interrupted)
     with pytest.raises(KeyboardInterrupt):
         landing.land(str(path))
-    folders = list((home / "datasets").iterdir())
-    assert len(folders) == 1
-    assert sorted(p.name for p in folders[0].iterdir()) == []  # no dataset.json, no steps, no staging
+    assert list((home / "datasets").iterdir()) == []  # a first landing interrupted leaves no folder at all
     monkeypatch.setattr(canonical.StepsWriter, "add", real_add)
     landed = landing.land(str(path))
     assert landed.info["n_episodes"] == len(episodes)
