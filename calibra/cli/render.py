@@ -72,17 +72,22 @@ def metrics_table(metrics: list[dict]) -> Table:
     return t
 
 
+# What the outliers view keeps (sql/outliers.sql), as the tables say it.
+OUTLIER_RULE = ("modified |z| > 3.5; or, where most episodes share one value (MAD 0), any difference from it "
+                "beyond the metric's negligible")
+
+
 def outliers_table(outliers: list[dict], n_flagged: int) -> Table | None:
     if not outliers:
         return None
-    t = Table(title=f"Episodes that stand out (modified z > 3.5; {n_flagged} in a worse direction)",
-              title_justify="left")
+    t = Table(title=f"Episodes that stand out ({n_flagged} in a worse direction)", title_justify="left",
+              caption=OUTLIER_RULE, caption_justify="left")
     for col in ("episode", "metric", "value", "dataset median", "modified z", ""):
-        t.add_column(col, justify="right" if col not in ("metric", "") else "left")
+        t.add_column(col, justify="right" if col not in ("metric", "") else "left", no_wrap=col == "metric")
     for o in outliers:
         mark = Text("worse", style="yellow") if o["is_worse"] else Text("unusual", style="dim")
-        t.add_row(str(o["episode_index"]), o["metric"], fmt(o["value"]), fmt(o["median"]),
-                  f"{o['modified_z']:+.1f}", mark)
+        z = f"{o['modified_z']:+.1f}" if o["rule"] == "modified_z" else "MAD 0"
+        t.add_row(str(o["episode_index"]), o["metric"], fmt(o["value"]), fmt(o["median"]), z, mark)
     return t
 
 
