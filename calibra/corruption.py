@@ -1,6 +1,8 @@
 """calibra corrupt: plant known defects in a copy of a dataset, audit both, and say whether each
-metric meant for a planted defect moved by more than its bootstrap interval. The writing is
-calibra.synth.corrupt's, the comparison calibra.reports.corruption's; this module joins them."""
+metric meant for a planted defect moved, in its worse direction, by more than its bootstrap
+interval. The writing is calibra.synth.corrupt's, the comparison calibra.reports.corruption's;
+this module joins them. A source in another format (HDF5, RLDS, MCAP) is first exported as a
+LeRobot dataset, the baseline both audits compare, so the conversion itself cannot move a metric."""
 
 import hashlib
 import json
@@ -33,33 +35,66 @@ def default_out(ds: Dataset, c: Corruption, workspace) -> Path:
     return ws.home(workspace) / "corrupted" / f"{ds.workspace.name}-{digest}"
 
 
+def _check(source: str, corruption: Corruption, info: dict) -> None:
+    if corruption.freeze_joint is not None:
+        dims = int(info.get("state_dim") or 0)
+        if not dims:
+            raise BadInput(source, "--freeze-joint needs a state, and this dataset has none (name one with --state-key)")
+        if not 0 <= corruption.freeze_joint < dims:
+            raise BadInput(source, f"--freeze-joint {corruption.freeze_joint}: the state has {dims} dimensions "
+                                   f"(0-{dims - 1})")
+
+
+def _lerobot_baseline(original: Dataset, out: Path, workspace, on_step) -> Dataset:
+    """The source as a LeRobot dataset beside the corrupted copy (made once, then reused)."""
+    base = out.with_name(out.name + ".baseline")
+    if not (base / "meta" / "info.json").exists():
+        if on_step:
+            on_step(f"exporting {original.info['format']} as LeRobot to {base}")
+        episodes = [r[0] for r in original.con.execute("SELECT episode_index FROM episodes ORDER BY 1").fetchall()]
+        original.export(episodes, base)
+    return open_dataset(base, workspace, on_step=on_step)
+
+
 def corrupt(source: str, corruption: Corruption, out: Path | None = None, workspace=None, on_step=None,
-            **keys) -> dict:
+            source_options: dict | None = None, **keys) -> dict:
     """Write a corrupted copy of ``source``, audit both, and compare every metric.
 
     Args:
-        source: a LeRobot dataset (folder or Hub ID).
+        source: a dataset in any format calibra reads (folder, file or Hub ID).
         corruption: the defects to plant.
         out: the corrupted copy's folder (default under the workspace, named by the corruption).
         workspace: overrides $CALIBRA_HOME.
         on_step: progress callback.
+        source_options: how to read a source that is not LeRobot (``format``, ``fps``, topics…).
         **keys: action_key, state_key.
 
     Returns:
-        ``{"original", "corrupted", "corruption", "metrics": [...], "intended": {...}, "all_reacted"}``.
+        ``{"original", "corrupted", "corruption", "metrics": [...], "intended": {...}, "all_reacted"}``;
+        ``baseline`` too where the source was exported as LeRobot first.
     """
     if not corruption.any():
         raise BadInput(source, "no corruption asked for: give --drop-frames, --inject-spikes, "
                                "--add-jitter-ms or --freeze-joint")
-    original = open_dataset(source, workspace, on_step=on_step, **keys)
-    info = original.info
-    if info["format"] != "lerobot":
-        raise BadInput(source, f"corrupt writes LeRobot datasets; this one is {info['format']}")
+    original = open_dataset(source, workspace, on_step=on_step, source_options=source_options, **keys)
+    try:
+        _check(source, corruption, original.info)
+    except BadInput:
+        original.close()
+        raise
     out = Path(out) if out else default_out(original, corruption, workspace)
     marker = out / "calibra_corruption.json"
     if out.exists() and not (marker.exists() and json.loads(marker.read_text()) == asdict(corruption)):
         original.close()
         raise BadInput(out, "already exists and is not this corruption's copy; choose another --out or remove it")
+    baseline = None
+    if original.info["format"] != "lerobot":
+        try:
+            baseline = _lerobot_baseline(original, out, workspace, on_step)
+        finally:
+            original.close()
+        original, keys = baseline, {}
+    info = original.info
     if not out.exists():
         if on_step:
             on_step(f"writing the corrupted copy to {out}")
@@ -85,5 +120,8 @@ def corrupt(source: str, corruption: Corruption, out: Path | None = None, worksp
              for checks in intended.values())
     for r in rows:
         r["intended_for"] = [d for d in intended if r["metric"] in INTENDED[d]]
-    return {"original": str(original.workspace), "corrupted": str(out), "corruption": asdict(corruption),
-            "metrics": rows, "intended": intended, "all_reacted": ok}
+    result = {"original": str(original.workspace), "corrupted": str(out), "corruption": asdict(corruption),
+              "metrics": rows, "intended": intended, "all_reacted": ok}
+    if baseline is not None:
+        result["baseline"] = str(baseline.info["root"])
+    return result

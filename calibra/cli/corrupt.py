@@ -14,8 +14,9 @@ from calibra.synth.corrupt import Corruption
 
 
 @common.handle_errors
+@common.dataset_options()
 def corrupt(
-    dataset: Annotated[str, typer.Argument(help="A LeRobot folder or a Hub ID.")],
+    dataset: common.Source,
     drop_frames: Annotated[float, typer.Option(min=0.0, max=0.9, help="Fraction of frames to drop.")] = 0.0,
     inject_spikes: Annotated[float, typer.Option(min=0.0, max=0.5, help="Fraction of frames to spike.")] = 0.0,
     add_jitter_ms: Annotated[float, typer.Option(min=0.0, help="Timestamp noise std, ms.")] = 0.0,
@@ -25,20 +26,21 @@ def corrupt(
     out: Annotated[Path | None, typer.Option(help="Folder for the corrupted copy.")] = None,
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
     json_out: common.JsonFlag = False,
-    workspace: common.Workspace = None,
-    action_key: common.ActionKey = None,
-    state_key: common.StateKey = None,
+    src: common.SourceArgs | None = None,
 ) -> None:
     """Write a corrupted copy of a dataset, audit both, and print Original / Corrupted / Δ and
-    whether each metric reacted (moved by more than its 95% interval). Exit 0 when every metric
-    meant for a planted defect reacted, 1 when one did not.
+    whether each metric reacted (moved in its worse direction by more than its 95% interval).
+    Exit 0 when every metric meant for a planted defect reacted, 1 when one did not. Give at
+    least one defect. A source in another format (HDF5, RLDS, MCAP) is exported as LeRobot first
+    and the copy is compared with that export.
 
     Example: calibra corrupt ../shared/data/lerobot_v21_unitree_g1_inspire --drop-frames 0.1
     --inject-spikes 0.05 --add-jitter-ms 50 --freeze-joint 3
     """
     c = Corruption(drop_frames, inject_spikes, add_jitter_ms, freeze_joint, freeze_fraction, seed)
     with common.progress(not json_out) as step:
-        result = run_corrupt(dataset, c, out, workspace, on_step=step, action_key=action_key, state_key=state_key)
+        result = run_corrupt(dataset, c, out, src.workspace, on_step=step, source_options=src.options,
+                             action_key=src.action_key, state_key=src.state_key)
     if json_out:
         common.print_json(result)
     else:

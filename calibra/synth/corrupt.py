@@ -69,15 +69,22 @@ def _corrupt_episode(t: pa.Table, c: Corruption, rng, action_key, state_key) -> 
             t = t.set_column(t.column_names.index(action_key), action_key, _like(a, t[action_key]))
     if c.add_jitter_ms and "timestamp" in t.column_names:
         ts = t["timestamp"].to_numpy().astype(np.float64)
-        ts = ts + rng.normal(0.0, c.add_jitter_ms / 1000.0, size=n)
+        noise = rng.normal(0.0, c.add_jitter_ms / 1000.0, size=n)
+        # Each frame moves by at most 0.45 of its shorter interval: the clock jitters but never runs
+        # backwards (a reordered clock is another defect, and it leaves the motion undefined).
+        gaps = np.diff(ts) if n > 1 else np.zeros(0)
+        room = 0.45 * np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf]) if n > 1 else np.zeros(n)
+        ts = ts + np.clip(noise, -room, room)
         ts[0] = max(ts[0], 0.0)
         t = t.set_column(t.column_names.index("timestamp"), "timestamp",
                          pa.array(ts, type=t.schema.field("timestamp").type))
     if c.freeze_joint is not None and state_key in t.column_names:
         s = _vectors(t[state_key])
-        if 0 <= c.freeze_joint < s.shape[1]:
+        if not 0 <= c.freeze_joint < s.shape[1]:
+            raise BadInput(state_key, f"--freeze-joint {c.freeze_joint}: the state has {s.shape[1]} dimensions")
+        if n:
             start = min(n - 1, int(round((1.0 - c.freeze_fraction) * n)))
-            s[start:, c.freeze_joint] = s[start, c.freeze_joint] if n else 0
+            s[start:, c.freeze_joint] = s[start, c.freeze_joint]
             t = t.set_column(t.column_names.index(state_key), state_key, _like(s, t[state_key]))
     return t
 

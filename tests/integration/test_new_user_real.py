@@ -114,3 +114,25 @@ def test_an_export_needs_one_rate(tmp_path):
     assert json.loads((tmp_path / "slow/meta/info.json").read_text())["fps"] == pytest.approx(1.99, rel=0.01)
     again = json.loads(_run("audit", str(tmp_path / "slow"), "--json").stdout)
     assert "fps_mismatch" not in [f["check"] for f in again["findings"]]
+
+
+README_CORRUPTION = ["--drop-frames", "0.1", "--inject-spikes", "0.05", "--add-jitter-ms", "50", "--freeze-joint", "3"]
+
+
+def test_the_readme_corruption_reacts_on_the_so101_set(tmp_path):
+    result = _run("corrupt", _path("lerobot_v30_so101_record_test"), *README_CORRUPTION, "--out",
+                  str(tmp_path / "c"), "--json")
+    assert result.exit_code == 0, result.output
+    rows = {r["metric"]: r for r in json.loads(result.stdout)["metrics"]}
+    assert rows["ldlj"]["corrupted"] is not None and rows["sparc"]["corrupted"] is not None
+    assert rows["jerk_spike_rate"]["reacted"]
+
+
+def test_corrupt_takes_an_hdf5_source(tmp_path):
+    result = _run("corrupt", _path(f"{FRANKA}/dataset.hdf5"), "--add-jitter-ms", "10", "--inject-spikes", "0.05",
+                  "--out", str(tmp_path / "c"), "--json")
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["baseline"].endswith("c.baseline")
+    assert report["intended"] == {"inject_spikes": {"jerk_spike_rate": "reacted"},
+                                  "add_jitter_ms": {"jitter_cv": "reacted"}}
