@@ -61,6 +61,26 @@ def download(source: str, repo_id: str, revision: str | None = None) -> tuple[Pa
     return path, path.name
 
 
+def check_push(repo_id: str) -> None:
+    """What a push needs, checked before any work and without the network: a valid repo id, a
+    token, and the Hub not switched off."""
+    from huggingface_hub import get_token
+    from huggingface_hub.errors import HFValidationError
+    from huggingface_hub.utils import validate_repo_id
+
+    try:
+        validate_repo_id(repo_id)
+    except HFValidationError:
+        raise BadInput(repo_id, "is not a Hub repo id (owner/name: letters, digits, '-', '_', '.')") from None
+    if "/" not in repo_id:
+        raise BadInput(repo_id, "is not a Hub dataset id: give it as owner/name")
+    if _offline():
+        raise BadInput(repo_id, "cannot be updated while HF_HUB_OFFLINE is set: unset it to push")
+    if not (os.environ.get("HF_TOKEN") or get_token()):
+        raise BadInput(repo_id, "pushing needs a Hugging Face token with write access: set HF_TOKEN or run "
+                                "`hf auth login`")
+
+
 def replace_readme(repo_id: str, edit, message: str) -> str:
     """Rewrite a Hub dataset's README.md as ``edit(current_text)`` says; return the commit's URL.
 

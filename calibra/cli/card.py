@@ -41,6 +41,8 @@ def card(
     target = repo_id or (hub.parse_hub_id(dataset) or (None,))[0]
     if push and target is None:
         raise BadInput(dataset, "is not a Hub dataset: name the repo to push to with --repo-id")
+    if push:
+        hub.check_push(target)  # before the card is computed: a push that cannot happen costs nothing
     profile = references.load(reference, src.workspace) if reference else None
     with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.card(profile, policy, control_mode)

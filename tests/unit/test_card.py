@@ -73,3 +73,22 @@ def test_push_needs_a_hub_dataset(make_dataset):
     root = make_dataset(n_episodes=4)
     result = CliRunner().invoke(app, ["card", str(root), "--push"])
     assert result.exit_code == 3 and "--repo-id" in result.stderr
+
+
+@pytest.mark.parametrize("repo_id, env, words", [
+    ("not a repo!", {"HF_TOKEN": "hf_x", "HF_HUB_OFFLINE": "0"}, ["not a Hub repo id"]),
+    ("lab/arm", {"HF_HUB_OFFLINE": "0"}, ["token", "HF_TOKEN", "hf auth login"]),
+    ("lab/arm", {"HF_TOKEN": "hf_x", "HF_HUB_OFFLINE": "1"}, ["HF_HUB_OFFLINE"]),
+])
+def test_a_push_that_cannot_happen_is_refused_before_any_work(make_dataset, monkeypatch, tmp_path, home,
+                                                              repo_id, env, words):
+    monkeypatch.delenv("HF_TOKEN", raising=False)
+    monkeypatch.setenv("HF_HOME", str(tmp_path / "no_login"))  # no saved token either
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    root = make_dataset(n_episodes=4)
+    result = CliRunner().invoke(app, ["card", str(root), "--push", "--repo-id", repo_id])
+    assert result.exit_code == 3, result.output
+    for word in words:
+        assert word in result.stderr
+    assert not (home / "datasets").exists()  # nothing was landed or computed
