@@ -7,7 +7,6 @@ nothing a later run mistakes for a finished one. An unchanged fingerprint reuses
 import json
 import os
 import shutil
-import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -192,7 +191,7 @@ def land(source: str, workspace=None, action_key: str | None = None, state_key: 
         on_step(f"landing {source}")
     created = not folder.exists()
     folder.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{ws.STEPS_DIR}.", suffix=".tmp", dir=folder))
+    staging = ws.temp_folder(folder, f".{ws.STEPS_DIR}.")
     adapter_options = {k: v for k, v in source_options.items() if k != "format"}
     try:
         landing = resolved.land(steps_dir=staging, action_key=options["action_key"],

@@ -47,11 +47,39 @@ def landed_folders(root: Path) -> list[Path]:
     return sorted(p for p in base.iterdir() if (p / DATASET_JSON).is_file() and (p / CATALOG_DB).is_file())
 
 
+def umask() -> int:
+    """The process's umask. Linux shows it in /proc without changing it; elsewhere reading it means
+    setting it, and it is put straight back."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def file_mode() -> int:
+    """The mode a new file gets under the umask: calibra's files are created under a temporary
+    name (mode 0600) and renamed, so they are given this one explicitly."""
+    return 0o666 & ~umask()
+
+
 def _temp_beside(path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.fchmod(fd, file_mode())
     os.close(fd)
     return Path(tmp)
+
+
+def temp_folder(parent: Path, prefix: str) -> Path:
+    """A fresh temporary folder in ``parent`` with the umask's mode, for a writer that renames it."""
+    tmp = Path(tempfile.mkdtemp(prefix=prefix, suffix=".tmp", dir=parent))
+    tmp.chmod(0o777 & ~umask())
+    return tmp
 
 
 def write_text(path: Path, text: str) -> None:
