@@ -1,5 +1,5 @@
 """`python -m calibra` is the calibra command."""
 
-from calibra.cli.main import run
+from calibra.cli.entry import run
 
 run()

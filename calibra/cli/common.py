@@ -6,6 +6,7 @@ import json
 import math
 import os
 import sys
+import traceback
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Annotated
@@ -111,6 +112,13 @@ def debug_enabled() -> bool:
     return os.environ.get("CALIBRA_DEBUG", "") not in ("", "0")
 
 
+def _escape(exc: BaseException) -> str:
+    """An error's text as rich prints it: [brackets] (pip extras, SQL lists) kept, not read as markup."""
+    from rich.markup import escape
+
+    return escape(str(exc))
+
+
 def handle_errors(command):
     """Turn a CalibraError into ``Error: ...`` and exit code 3; keep the traceback under --debug."""
 
@@ -122,20 +130,21 @@ def handle_errors(command):
             raise
         except typer.BadParameter as exc:
             # A bad flag value is bad input (exit 3): 2 belongs to the verdicts (NOT CERTIFIED, score < 40).
-            err.print(f"[bold red]Error:[/] {exc.format_message()}", highlight=False, markup=True, soft_wrap=True)
+            err.print(f"[bold red]Error:[/] {_escape(exc.format_message())}", highlight=False, markup=True,
+                      soft_wrap=True)
             raise typer.Exit(ExitCode.ERROR) from None
         except CalibraError as exc:
-            if debug_enabled():
-                raise
-            err.print(f"[bold red]Error:[/] {exc}", highlight=False, markup=True, soft_wrap=True)
+            if debug_enabled():  # the traceback too, and still exit 3: a debug run exits as a plain one
+                traceback.print_exc()
+            err.print(f"[bold red]Error:[/] {_escape(exc)}", highlight=False, markup=True, soft_wrap=True)
             raise typer.Exit(ExitCode.ERROR) from None
         except KeyboardInterrupt:
             err.print("Interrupted; nothing half-written was kept.")
             raise typer.Exit(ExitCode.ERROR) from None
         except Exception as exc:
             if debug_enabled():
-                raise
-            err.print(f"[bold red]Error:[/] calibra failed: {type(exc).__name__}: {exc} "
+                traceback.print_exc()
+            err.print(f"[bold red]Error:[/] calibra failed: {type(exc).__name__}: {_escape(exc)} "
                       "(set CALIBRA_DEBUG=1 for the traceback)", highlight=False, soft_wrap=True)
             raise typer.Exit(ExitCode.ERROR) from None
 

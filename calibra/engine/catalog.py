@@ -149,6 +149,15 @@ def build_temporary(folder: Path) -> tuple[duckdb.DuckDBPyConnection, Path]:
     return prepare(duckdb.connect(str(tmp))), tmp
 
 
+def discard_temporary(tmp: Path) -> None:
+    """Remove a temporary database that will not be published, with its WAL and spill folder."""
+    import shutil
+
+    tmp.unlink(missing_ok=True)
+    Path(str(tmp) + ".wal").unlink(missing_ok=True)
+    shutil.rmtree(str(tmp) + ".tmp", ignore_errors=True)
+
+
 def publish(con: duckdb.DuckDBPyConnection, tmp: Path, folder: Path) -> None:
     """Close the temporary database and move it into place as ``calibra.duckdb``."""
     con.close()

@@ -67,9 +67,9 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         pairs.write_pairs(folder)
         catalog.define_metric_views(con, folder, info, registry)
         catalog.publish(con, tmp, folder)
-    except BaseException:
+    except BaseException:  # an error or Ctrl-C: the temporary database and its side files go
         con.close()
-        tmp.unlink(missing_ok=True)
+        catalog.discard_temporary(tmp)
         raise
     info["macro_versions"] = {m.name: m.version for m in registry.values()}
     info["macro_keys"] = {m.name: m.key for m in registry.values()}  # version:code hash of each definition
