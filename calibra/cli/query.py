@@ -40,21 +40,28 @@ def _write(table: pa.Table, fmt: str, out: Path | None) -> None:
         grid = Table(*table.column_names, show_lines=False)
         for row in table.to_pylist():
             grid.add_row(*(_cell(v) for v in row.values()))
-        if out is None:
+        if out is None and sys.stdout.isatty():  # a terminal: its own width
             common.out.print(grid)
             common.err.print(f"[dim]{table.num_rows} row(s)[/]")
             return
-        buf = io.StringIO()
-        from rich.console import Console
-
-        Console(file=buf, width=200).print(grid)
-        text = buf.getvalue()
+        text = _full_width(grid)
     if out is None:
         sys.stdout.write(text)
     else:
         tmp = ws.temp_path_beside(out)
         tmp.write_text(text)
         tmp.replace(out)
+
+
+def _full_width(grid: Table) -> str:
+    """The table at the width its cells need, for a file or a pipe (whose width is unknown, and
+    where rich would squeeze every column into 80 characters)."""
+    from rich.console import Console
+
+    width = Console(width=10**6).measure(grid).maximum
+    buf = io.StringIO()
+    Console(file=buf, width=width, color_system=None).print(grid)
+    return buf.getvalue()
 
 
 @common.handle_errors
