@@ -59,9 +59,12 @@ def prediction_errors(cat: Catalog, episodes: list[int]) -> dict[int, dict]:
     owner = ep[1:][same]
     out = {}
     for e in np.unique(owner):
-        mine = errors[owner == e]
-        smooth = np.convolve(mine, np.ones(min(WINDOW, len(mine))) / min(WINDOW, len(mine)), mode="valid")
-        out[int(e)] = {"error": float(mine.mean()), "worst_frame": int(np.argmax(smooth))}
+        mine = errors[owner == e]  # transition i: frame i to frame i + 1
+        window = min(WINDOW, len(mine))
+        smooth = np.convolve(mine, np.ones(window) / window, mode="valid")
+        start = int(np.argmax(smooth))
+        out[int(e)] = {"error": float(mine.mean()), "worst_frame": start, "worst_last_frame": start + window,
+                       "n_frames": len(mine) + 1}
     return out
 
 
@@ -74,6 +77,9 @@ def reasons(errors: dict[int, dict], chosen: list[int]) -> dict[int, str]:
         if info is None:
             continue
         times = f"{info['error'] / median:.1f}x the median episode" if median > 0 else "above every other"
-        out[e] = (f"next-state prediction error {info['error']:.3g} ({times}), worst around frames "
-                  f"{info['worst_frame']}-{info['worst_frame'] + WINDOW}")
+        if info["worst_frame"] == 0 and info["worst_last_frame"] == info["n_frames"] - 1:
+            where = f"over all its {info['n_frames']} frames"  # shorter than the window
+        else:
+            where = f"worst around frames {info['worst_frame']}-{info['worst_last_frame']}"
+        out[e] = f"next-state prediction error {info['error']:.3g} ({times}), {where}"
     return out

@@ -136,3 +136,16 @@ def test_corrupt_takes_an_hdf5_source(tmp_path):
     assert report["baseline"].endswith("c.baseline")
     assert report["intended"] == {"inject_spikes": {"jerk_spike_rate": "reacted"},
                                   "add_jitter_ms": {"jitter_cv": "reacted"}}
+
+
+def test_world_model_reasons_name_frames_the_episode_has(tmp_path):
+    # bags of 3-5 frames; a workspace of its own, as the options differ from the other tests'
+    with calibra.open(_path(LBX), workspace=tmp_path, source_options={"fps": 5.0}) as ds:
+        result = ds.prune(keep=1.0, strategy="world-model", quality_filter=False)
+        lengths = dict(ds.con.execute("SELECT episode_index, n_frames FROM episodes").fetchall())
+    assert result["reasons"]
+    for episode, why in result["reasons"].items():
+        assert f"over all its {lengths[episode]} frames" in why or "worst around frames" in why
+        if "worst around frames" in why:
+            last = int(why.rsplit("-", 1)[1])
+            assert last < lengths[episode]
