@@ -37,7 +37,7 @@ def test_demo_builds_audits_and_names_planted_timing_defects(home):
     recall = {r["defect"]: r for r in report["planted_defects"]}
     assert recall["dropped_frames"]["flagged"] == recall["dropped_frames"]["planted"] > 0
     assert recall["timestamp_jitter"]["flagged"] == recall["timestamp_jitter"]["planted"] > 0
-    assert (home / "demo" / "calibra_demo" / "meta" / "info.json").exists()
+    assert (home / "demo" / "calibra_demo-episodes30-frames120" / "meta" / "info.json").exists()
 
 
 def test_audit_json_and_default_command(make_dataset):
@@ -178,3 +178,25 @@ def test_the_console_command_exits_3_on_a_usage_error():
 
     p = subprocess.run([sys.executable, "-m", "calibra", "audit", "--no-such-flag"], capture_output=True, text=True)
     assert p.returncode == 3 and "No such option" in p.stderr
+
+
+def test_a_demo_with_other_options_is_another_dataset(home):
+    from calibra.synth.demo import build_demo
+
+    default = build_demo(home, 6, 40)  # small, for speed: still a demo of its own options
+    other = build_demo(home, 5, 40)
+    assert default != other and default.is_dir() and other.is_dir()
+    assert (default / "calibra_demo.json").read_text() != (other / "calibra_demo.json").read_text()
+    assert build_demo(home, 6, 40) == default  # the same options reuse their folder
+
+
+def test_demo_never_replaces_a_folder_it_did_not_write(tmp_path):
+    from calibra.errors import BadInput
+    from calibra.synth.demo import build_demo
+
+    mine = tmp_path / "my_data"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    with pytest.raises(BadInput):
+        build_demo(tmp_path, 5, 40, out=mine)
+    assert (mine / "notes.txt").read_text() == "keep me"
