@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-# folder -> (control mode, extra options, description)
+# folder -> (control mode, extra options, description[, the file or folder inside it to profile])
 DATASETS = {
     "lerobot_v30_so101_record_test": ("position", [], "SO-101 follower arm, teleoperated, LeRobot v3.0, 30 fps"),
     "lerobot_v30_reachy2_apple_storage": ("position", [], "Pollen Reachy2, real, LeRobot v3.0, 30 fps"),
@@ -23,8 +23,12 @@ DATASETS = {
     "lerobot_v30_lingzu_bimanual_open50": ("position", [], "bimanual humanoid upper body with hands, 30 fps"),
     "lerobot_v21_unitree_g1_inspire": ("position", [], "Unitree G1 with Inspire hands, LeRobot v2.1, 30 fps"),
     "lerobot_v21_so101_bimanual_cloth": ("position", [], "two SO-101 arms folding cloth, wall-clock timestamps"),
-    "isaaclab_hdf5_franka_stack_cube": ("velocity", [], "Isaac Lab Franka cube stacking, IK-relative actions, sim"),
-    "isaaclab_hdf5_indy7_reach": ("velocity", [], "Isaac Lab Indy7 reaching, IK-relative actions, sim"),
+    # The Isaac Lab folders also hold generated, failed and annotated copies of the demos: the
+    # reference is the recorded dataset.hdf5 alone (the file the README audits).
+    "isaaclab_hdf5_franka_stack_cube": ("velocity", [], "Isaac Lab Franka cube stacking, IK-relative actions, sim, "
+                                                        "the 10 recorded demos", "datasets/dataset.hdf5"),
+    "isaaclab_hdf5_indy7_reach": ("velocity", [], "Isaac Lab Indy7 reaching, IK-relative actions, sim, "
+                                                  "the 100 recorded demos", "datasets/dataset.hdf5"),
     "rlds_bridge_v2_octo_debug": ("velocity", ["--fps", "5"], "BridgeData V2 debug subset (WidowX), 10-step episodes"),
     "mcap_franka_fr3_lbx_teach": ("position", [], "Franka FR3 teleop software test recordings (not a real demo)"),
     "mcap_rosbag2_sensor_msgs_testbag": ("position", ["--action-topic", "/joint_state"],
@@ -39,8 +43,8 @@ def main() -> None:
     parser.add_argument("--workspace", type=Path, default=None)
     args = parser.parse_args()
     report = {}
-    for folder, (mode, options, description) in DATASETS.items():
-        source = args.data / folder
+    for folder, (mode, options, description, *inside) in DATASETS.items():
+        source = args.data / folder / (inside[0] if inside else "")
         if not source.exists():
             report[folder] = {"error": "absent"}
             continue

@@ -5,7 +5,7 @@ import numpy as np
 
 from calibra.metrics import segments as sg
 from calibra.metrics.define import metric
-from calibra.metrics.frames import Frames
+from calibra.metrics.frames import Constants, Frames
 
 # A command sitting at its episode extreme for this many identical frames in a row is pinned.
 CLIP_RUN = 3
@@ -89,8 +89,12 @@ def clipping_fraction_batch(f: Frames, exclude_dims=()) -> np.ndarray:
     return out
 
 
-def compute_clipping_fraction(x, exclude_dims=()) -> float:
+def compute_clipping_fraction(x, exclude_dims=(), low=None, high=None) -> float:
     """Fraction of frames in which some moving dimension (grippers excluded) sits exactly at its
-    episode minimum or maximum for CLIP_RUN or more identical frames in mid-episode: a command
-    saturated at its limit."""
-    return float(clipping_fraction_batch(Frames.one(action=x), exclude_dims)[0])
+    limit (``low`` / ``high``: the dataset's range of that dimension; the episode's own extremes
+    when not given) for CLIP_RUN or more identical frames in mid-episode: a command saturated."""
+    x = np.asarray(x, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    limits = Constants() if low is None or high is None else Constants(
+        action_low=np.asarray(low, np.float64), action_high=np.asarray(high, np.float64))
+    return float(clipping_fraction_batch(Frames.one(action=x, constants=limits), exclude_dims)[0])

@@ -57,7 +57,7 @@ def test_sql_macros_equal_numpy_functions(root):
             "static_fraction": metrics.compute_static_fraction(a, t),
             "implied_dropout_rate": metrics.compute_implied_dropout_rate(a),
             "zero_variance_dims": metrics.compute_zero_variance_dims(a),
-            "clipping_fraction": metrics.compute_clipping_fraction(a, grippers),
+            "clipping_fraction": metrics.compute_clipping_fraction(a, grippers, a_lo, a_hi),
             "action_entropy_bits_per_dim": metrics.compute_action_entropy(a, a_lo, a_hi),
             "state_entropy_bits_per_dim": metrics.compute_state_entropy(s, s_lo, s_hi),
             "pca_top2_variance": metrics.compute_pca_top2_variance(a),

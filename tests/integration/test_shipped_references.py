@@ -1,8 +1,10 @@
 """The shipped reference profiles: one per dataset in ../shared/data, each what `calibra profile`
 makes of that dataset today (so a changed metric cannot leave stale references behind)."""
 
+import importlib.util
 import json
 import math
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -12,8 +14,18 @@ from calibra.reports import references
 from tests.conftest import NO_SHARED_DATA, SHARED_DATA
 
 pytestmark = pytest.mark.integration
-OPTIONS = {"rlds_bridge_v2_octo_debug": ["--fps", "5"],
-           "mcap_rosbag2_sensor_msgs_testbag": ["--action-topic", "/joint_state"]}
+
+
+def _made_by():
+    """experiments/make_references.py's table: each profile's source, options and control mode."""
+    path = Path(__file__).resolve().parents[2] / "experiments" / "make_references.py"
+    spec = importlib.util.spec_from_file_location("make_references", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.DATASETS
+
+
+MADE_BY = _made_by()
 
 
 def _datasets():
@@ -31,9 +43,11 @@ def test_a_shipped_profile_is_what_profile_makes_now(name, tmp_path):
     if not (SHARED_DATA / name).is_dir():
         pytest.skip(NO_SHARED_DATA)
     shipped = references.shipped()[name]
-    result = CliRunner().invoke(app, ["profile", str(SHARED_DATA / name), "--name", name, "--json",
+    _, options, _, *inside = MADE_BY[name]
+    source = SHARED_DATA / name / (inside[0] if inside else "")
+    result = CliRunner().invoke(app, ["profile", str(source), "--name", name, "--json",
                                       "--control-mode", shipped["control_mode"], "--out-dir", str(tmp_path),
-                                      *OPTIONS.get(name, [])])
+                                      "--workspace", str(tmp_path / "ws"), *options])
     assert result.exit_code == 0, result.output
     fresh = json.loads(result.stdout)
     assert fresh["n_episodes"] == shipped["n_episodes"] and fresh["n_frames"] == shipped["n_frames"]
