@@ -39,7 +39,8 @@ def _check(source: str, corruption: Corruption, info: dict) -> None:
     if corruption.freeze_joint is not None:
         dims = int(info.get("state_dim") or 0)
         if not dims:
-            raise BadInput(source, "--freeze-joint needs a state, and this dataset has none (name one with --state-key)")
+            raise BadInput(source, "--freeze-joint needs a state, and this dataset has none "
+                                   "(name one with --state-key)")
         if not 0 <= corruption.freeze_joint < dims:
             raise BadInput(source, f"--freeze-joint {corruption.freeze_joint}: the state has {dims} dimensions "
                                    f"(0-{dims - 1})")

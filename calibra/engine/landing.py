@@ -5,13 +5,12 @@ nothing a later run mistakes for a finished one. An unchanged fingerprint reuses
 """
 
 import json
+import math
 import os
 import shutil
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-
-import math
 
 import pyarrow as pa
 
