@@ -139,6 +139,10 @@ class Dataset:
 
         return export_lerobot(self._cat, episodes, out, version)
 
+    def distribution(self) -> list[dict]:
+        """Every metric's mean, 95% interval and 10th / 50th / 90th percentile over the episodes."""
+        return profile_report.distribution(self._cat)
+
     def profile(self, name: str, control_mode: str | None = None, description: str | None = None) -> dict:
         """This dataset's reference profile (metric means, intervals, spread), as ``calibra profile`` saves it."""
         return profile_report.profile(self._cat, references.check_name(name), control_mode, description)

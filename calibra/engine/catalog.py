@@ -141,6 +141,15 @@ def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict
     if registry["reference_files"] and registry["claim_files"]:
         for view in REGISTRY_VIEWS:
             con.execute(render(view, **registry))
+    runs = history_runs(folder)
+    if runs is not None:  # audit_runs, metric_history, check_results: `calibra run`'s history
+        con.execute(render("history", runs=str(runs)))
+
+
+def history_runs(folder: Path) -> Path | None:
+    """The workspace's folder of recorded runs (calibra run), where it holds one or more."""
+    runs = folder.parents[1] / ws.HISTORY_DIR / "runs"
+    return runs if runs.is_dir() and any(p.is_dir() for p in runs.iterdir()) else None
 
 
 def build_temporary(folder: Path) -> tuple[duckdb.DuckDBPyConnection, Path]:

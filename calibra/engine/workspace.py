@@ -24,6 +24,7 @@ CORESET_PARQUET = "coreset.parquet"  # written by calibra prune
 CATALOG_DB = "calibra.duckdb"
 STEPS_DIR = "steps"
 DEMO_DIR = "demo"
+HISTORY_DIR = "history"  # calibra run: append-only, one folder per run
 
 
 def home(workspace: str | Path | None = None) -> Path:

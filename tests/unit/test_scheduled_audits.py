@@ -1,0 +1,143 @@
+"""calibra init / run / history on generated datasets: the project file's errors name the key,
+a run is recorded whole or not at all, two runs at once are both recorded, and the history
+views appear in every catalog."""
+
+import json
+import subprocess
+import sys
+import threading
+
+import pytest
+from typer.testing import CliRunner
+
+from calibra.cli.main import app
+from calibra.project import checks, config
+from calibra.project import run as project_run
+
+
+def _invoke(*args):
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+@pytest.fixture
+def project(tmp_path, make_dataset):
+    """A project of two generated datasets, made by `calibra init`."""
+    a, b = make_dataset(n_episodes=6, name="arm_a"), make_dataset(n_episodes=6, name="arm_b", seed=1)
+    folder = tmp_path / "lab"
+    folder.mkdir()
+    result = _invoke("init", folder, "--dataset", f"a={a}", "--dataset", f"b={b}")
+    assert result.exit_code == 0, result.output
+    return folder
+
+
+def _runs(folder):
+    runs = folder / ".calibra" / "history" / "runs"
+    return sorted(p.name for p in runs.iterdir()) if runs.is_dir() else []
+
+
+def test_init_makes_a_project_that_runs(project):
+    result = _invoke("run", project, "--json")
+    assert result.exit_code in (0, 1), result.output
+    report = json.loads(result.stdout)
+    assert [d["name"] for d in report["datasets"]] == ["a", "b"]
+    kinds = {r["kind"] for d in report["datasets"] for r in d["results"]}
+    assert kinds == {"metric", "change", "sql"}
+    assert _runs(project) == [report["run_id"]]
+
+
+@pytest.mark.parametrize("text, key", [
+    ("datasets:\n  a: {source: nowhere}\n", "datasets.a.source"),
+    ("datasets:\n  a: {source: .}\nchecks:\n  - check: dropout_rate <<< 2\n", "checks[0].check"),
+    ("datasets:\n  a: {source: .}\nchecks:\n  - check: not_a_metric < 2\n", "checks[0].check"),
+    ("datasets:\n  a: {source: .}\nchecks:\n  - {check: score > 5, severity: fatal}\n", "checks[0].severity"),
+    ("datasets:\n  a: {source: .}\nchecks:\n  - change: weather\n", "checks[0].change"),
+    ("datasets:\n  a: {source: ., options: {fps: fast}}\n", "datasets.a.options.fps"),
+    ("datasets:\n  a: {source: ., colour: red}\n", "datasets.a.colour"),
+    ("dataset:\n  a: {source: .}\n", "dataset"),
+    ("datasets: [\n", "line"),
+])
+def test_a_bad_project_file_is_one_line_naming_the_key(tmp_path, text, key):
+    (tmp_path / "calibra.yml").write_text(text)
+    result = _invoke("run", tmp_path)
+    assert result.exit_code == 3, result.output
+    line = result.stderr.strip()
+    assert "\n" not in line and key in line and "calibra.yml" in line
+
+
+def test_metric_check_grammar():
+    c = checks.parse_metric_check("p90(jerk_spike_rate) <= reference.p90")
+    assert (c.subject, c.statistic, c.op, c.reference) == ("jerk_spike_rate", "p90", "<=", "p90")
+    assert checks.parse_metric_check("verdict != NOT CERTIFIED").verdict == "NOT_CERTIFIED"
+    assert checks.parse_metric_check("score >= 75").statistic is None
+    for bad in ("verdict < CERTIFIED", "p99(ldlj) < 1", "score >= reference.p90", "ldlj < soon"):
+        with pytest.raises(ValueError):
+            checks.parse_metric_check(bad)
+
+
+def test_an_interrupted_run_records_nothing_and_the_next_is_whole(project, monkeypatch):
+    real = project_run._run_one
+    calls = {"n": 0}
+
+    def interrupted(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(project_run, "_run_one", interrupted)
+    assert _invoke("run", project).exit_code == 3
+    assert _runs(project) == []
+    history = project / ".calibra" / "history"
+    assert not history.exists() or not [p for p in history.iterdir() if p.name.startswith(".")]
+    monkeypatch.setattr(project_run, "_run_one", real)
+    report = json.loads(_invoke("run", project, "--json").stdout)
+    assert _runs(project) == [report["run_id"]] and len(report["datasets"]) == 2
+
+
+def test_two_runs_at_once_are_both_recorded(project):
+    assert _invoke("run", project).exit_code in (0, 1)  # landed and materialised once
+    results = []
+
+    def one():
+        p = subprocess.run([sys.executable, "-m", "calibra", "run", str(project), "--json"], capture_output=True,
+                           text=True)
+        results.append(p)
+
+    threads = [threading.Thread(target=one) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert all(p.returncode in (0, 1) for p in results), [p.stderr for p in results]
+    ids = {json.loads(p.stdout)["run_id"] for p in results}
+    assert len(ids) == 2 and ids <= set(_runs(project)) and len(_runs(project)) == 3
+    history = _invoke("history", "a", "--project", project, "--json")
+    assert json.loads(history.stdout)["metrics"][0]["runs"] == 3
+
+
+def test_history_views_in_every_catalog_and_the_trend(project):
+    assert _invoke("run", project).exit_code in (0, 1)
+    assert _invoke("run", project).exit_code in (0, 1)
+    spec = config.load(project)
+    query = _invoke("query", spec.datasets["a"].source, "SELECT count(DISTINCT run_id) AS runs FROM audit_runs",
+                    "--workspace", project / ".calibra", "--format", "json")
+    assert query.exit_code == 0, query.output
+    assert json.loads(query.stdout) == [{"runs": 2}]
+    shown = _invoke("history", "a", "--project", project)
+    assert shown.exit_code == 0 and "jitter_cv" in shown.stdout and "2 runs" in shown.stdout
+    assert _invoke("history", "a", "--project", project, "--since", "soon").exit_code == 3
+    missing = _invoke("history", "zzz", "--project", project)
+    assert missing.exit_code == 3 and "no recorded run" in missing.stderr
+    later = _invoke("history", "a", "--project", project, "--since", "2999-01-01", "--json")
+    assert json.loads(later.stdout)["runs"] == []
+
+
+def test_fail_on_warn_fails_on_warnings(project, tmp_path):
+    text = (project / "calibra.yml").read_text().replace("  - check: score >= 60\n    severity: warn",
+                                                         "  - check: score >= 101\n    severity: warn")
+    (project / "calibra.yml").write_text(text)
+    assert _invoke("run", project, "--fail-on", "error", "--select", "a").exit_code == 0
+    junit = tmp_path / "r.xml"
+    assert _invoke("run", project, "--fail-on", "warn", "--select", "a", "--junit-xml", junit).exit_code == 1
+    assert 'name="score &gt;= 101"' in junit.read_text() and "<failure" in junit.read_text()
+    assert _invoke("run", project, "--select", "nope").exit_code == 3
