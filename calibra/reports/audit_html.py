@@ -18,6 +18,7 @@ from calibra.reports.query import run_sql
 HIST_W, HIST_H = 240, 70
 STRIP_CELL_H, STRIP_W, STRIP_MAX_COLUMNS = 9, 740, 300
 TRACE_W, TRACE_H, TRACE_POINTS, TRACE_EPISODES = 920, 120, 400, 3
+HISTORY_W, HISTORY_H = 240, 48  # one metric's line over the recorded runs
 Z_FLAG = 3.5  # the outliers view's modified-z threshold
 PALETTE = ("#4263eb", "#0ca678", "#f08c00", "#e64980", "#7048e8", "#1098ad", "#74b816", "#f03e3e")
 
@@ -103,6 +104,34 @@ def traces(cat: Catalog) -> list[dict]:
     return out
 
 
+def history(cat: Catalog) -> list[dict]:
+    """Each metric's mean over the recorded runs of this dataset (calibra run), as a small line;
+    the runs where its definition changed marked. Empty without a history."""
+    has = cat.con.execute("SELECT count(*) FROM duckdb_views() WHERE view_name = 'metric_history'").fetchall()[0][0]
+    if not has:
+        return []
+    rows = run_sql(cat.con, catalog.render("reports/history_trend"), {"source": cat.info["source"]}).to_pylist()
+    series: dict[str, list[dict]] = {}
+    for r in rows:
+        series.setdefault(r["metric"], []).append(r)
+    out = []
+    for metric, points in series.items():
+        values = [p["mean"] for p in points]
+        known = [v for v in values if v is not None and np.isfinite(v)]
+        if len(points) < 2 or not known:
+            continue
+        low, high = min(known), max(known)
+        span = (high - low) or 1.0
+        xy = [(6 + i * (HISTORY_W - 12) / (len(points) - 1), HISTORY_H - 6 - ((v - low) / span) * (HISTORY_H - 12))
+              if v is not None and np.isfinite(v) else None for i, v in enumerate(values)]
+        out.append({"metric": metric, "w": HISTORY_W, "h": HISTORY_H, "runs": len(points),
+                    "first": known[0], "last": known[-1],
+                    "points": " ".join(f"{x:.1f},{y:.1f}" for x, y in (p for p in xy if p is not None)),
+                    "redefined": [{"x": xy[i][0], "y": xy[i][1], "run": p["run_id"]}
+                                  for i, p in enumerate(points) if p["redefined"] and xy[i] is not None]})
+    return out
+
+
 def render_html(cat: Catalog, report: dict) -> str:
     """The audit report (``calibra.reports.audit.audit``'s dict) as a self-contained HTML page."""
     values = run_sql(cat.con, "SELECT * FROM episode_metrics").to_pydict()
@@ -113,5 +142,5 @@ def render_html(cat: Catalog, report: dict) -> str:
             distributions.append({"metric": m, "plot": h})
     return _env.get_template("audit.html.j2").render(
         report=report, remedies=finding_remedies(), distributions=distributions,
-        strip=strip(cat, report["metrics"]), traces=traces(cat),
+        strip=strip(cat, report["metrics"]), traces=traces(cat), history=history(cat),
         version=__version__, generated=datetime.datetime.now().strftime("%Y-%m-%d %H:%M"))

@@ -17,3 +17,10 @@ def test_every_metric_module_function_is_documented():
 
     for name in metrics.public_names():
         assert (getattr(metrics, name).__doc__ or "").strip(), f"calibra.metrics.{name} has no docstring"
+
+
+def test_the_scheduled_audits_page_is_generated_from_the_code():
+    from calibra.project import docs
+
+    assert (ROOT / "docs" / "scheduled-audits.md").read_text() == docs.markdown(), \
+        "docs/scheduled-audits.md is stale: run `python -m calibra.project.docs > docs/scheduled-audits.md`"

@@ -141,3 +141,14 @@ def test_fail_on_warn_fails_on_warnings(project, tmp_path):
     assert _invoke("run", project, "--fail-on", "warn", "--select", "a", "--junit-xml", junit).exit_code == 1
     assert 'name="score &gt;= 101"' in junit.read_text() and "<failure" in junit.read_text()
     assert _invoke("run", project, "--select", "nope").exit_code == 3
+
+
+def test_the_html_report_draws_the_history(project, tmp_path):
+    assert _invoke("run", project).exit_code in (0, 1)
+    assert _invoke("run", project).exit_code in (0, 1)
+    spec = config.load(project)
+    html = tmp_path / "a.html"
+    result = _invoke("audit", spec.datasets["a"].source, "--workspace", project / ".calibra", "--html-out", html)
+    assert result.exit_code in (0, 1), result.output
+    page = html.read_text()
+    assert 'id="history"' in page and 'data-metric="jitter_cv"' in page and "2 runs" in page
