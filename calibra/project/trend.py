@@ -46,14 +46,17 @@ def trend(home: Path, dataset: str, metric: str | None = None, since: str | None
         raise UnknownDataset(f"no run is recorded in {home}: run `calibra run` first")
     con = history.connect(home)
     try:
-        names = {r[0]: r[1] for r in con.execute("SELECT DISTINCT dataset, source FROM audit_runs").fetchall()}
+        # audit_runs read once (every run's file), without the per-episode lists nothing here needs
+        con.execute("CREATE TEMP TABLE runs AS SELECT * EXCLUDE (episode_ids, critical_flags, macro_keys) "
+                    "FROM audit_runs")
+        names = {r[0]: r[1] for r in con.execute("SELECT DISTINCT dataset, source FROM runs").fetchall()}
         resolved = str(Path(dataset).resolve()) if Path(dataset).exists() else None
         name = dataset if dataset in names else next((n for n, s in names.items() if s == resolved), None)
         if name is None:
             raise UnknownDataset(f"{dataset}: no recorded run of it (recorded: {', '.join(sorted(names))})")
         params = {"dataset": name, "project": project, "since": parse_since(since), "metric": metric}
-        rows = run_sql(con, catalog.render("project/trend"), params).to_pylist()
-        runs = run_sql(con, "SELECT run_id, started_at, score, verdict, n_episodes, computed_episodes FROM audit_runs "
+        rows = run_sql(con, catalog.render("project/trend", runs="runs"), params).to_pylist()
+        runs = run_sql(con, "SELECT run_id, started_at, score, verdict, n_episodes, computed_episodes FROM runs "
                             "WHERE dataset = $d AND started_at >= $since ORDER BY started_at, run_id",
                        {"d": name, "since": parse_since(since)}).to_pylist()
     finally:
