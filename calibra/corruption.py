@@ -21,12 +21,18 @@ INTENDED = {
     "inject_spikes": ("jerk_spike_rate",),
     "add_jitter_ms": ("jitter_cv",),
     "freeze_joint": ("stuck_joint_fraction",),
+    "action_noise": ("ldlj", "sparc"),
+    "add_latency": ("action_obs_lag",),
+    "rate_factor": ("median_dt_s",),
+    "action_bias": (),  # moves where the actions sit, which no per-episode quality metric measures
 }
 
 
 def _planted(c: Corruption) -> list[str]:
     asked = {"drop_frames": c.drop_frames > 0, "inject_spikes": c.inject_spikes > 0,
-             "add_jitter_ms": c.add_jitter_ms > 0, "freeze_joint": c.freeze_joint is not None}
+             "add_jitter_ms": c.add_jitter_ms > 0, "freeze_joint": c.freeze_joint is not None,
+             "action_noise": c.action_noise > 0, "add_latency": c.add_latency > 0,
+             "rate_factor": c.rate_factor != 1.0, "action_bias": False}
     return [k for k in INTENDED if asked[k]]
 
 
@@ -75,8 +81,8 @@ def corrupt(source: str, corruption: Corruption, out: Path | None = None, worksp
         ``baseline`` too where the source was exported as LeRobot first.
     """
     if not corruption.any():
-        raise BadInput(source, "no corruption asked for: give --drop-frames, --inject-spikes, "
-                               "--add-jitter-ms or --freeze-joint")
+        raise BadInput(source, "no corruption asked for: give --drop-frames, --inject-spikes, --add-jitter-ms, "
+                               "--freeze-joint, --action-noise, --action-bias, --add-latency or --rate-factor")
     original = open_dataset(source, workspace, on_step=on_step, source_options=source_options, **keys)
     try:
         _check(source, corruption, original.info)

@@ -23,6 +23,10 @@ def corrupt(
     freeze_joint: Annotated[int | None, typer.Option(min=0, help="State dimension to freeze.")] = None,
     freeze_fraction: Annotated[float, typer.Option(min=0.0, max=1.0,
                                                    help="Share of each episode, from the end, frozen.")] = 0.7,
+    action_noise: Annotated[float, typer.Option(min=0.0, help="Action noise, in std of each dimension.")] = 0.0,
+    action_bias: Annotated[float, typer.Option(help="Constant action offset, in std of each dimension.")] = 0.0,
+    add_latency: Annotated[int, typer.Option(min=0, help="Frames the state arrives late (observation lag).")] = 0,
+    rate_factor: Annotated[float, typer.Option(min=0.05, help="The clock runs this many times faster.")] = 1.0,
     out: Annotated[Path | None, typer.Option(help="Folder for the corrupted copy.")] = None,
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
     json_out: common.JsonFlag = False,
@@ -37,7 +41,8 @@ def corrupt(
     Example: calibra corrupt ../shared/data/lerobot_v21_unitree_g1_inspire --drop-frames 0.1
     --inject-spikes 0.05 --add-jitter-ms 50 --freeze-joint 3
     """
-    c = Corruption(drop_frames, inject_spikes, add_jitter_ms, freeze_joint, freeze_fraction, seed)
+    c = Corruption(drop_frames, inject_spikes, add_jitter_ms, freeze_joint, freeze_fraction, seed, action_noise,
+                   action_bias, add_latency, rate_factor)
     with common.progress(not json_out) as step:
         result = run_corrupt(dataset, c, out, src.workspace, on_step=step, source_options=src.options,
                              action_key=src.action_key, state_key=src.state_key)

@@ -31,9 +31,15 @@ class Corruption:
     freeze_joint: int | None = None  # state dimension held constant over the end of each episode
     freeze_fraction: float = 0.7  # how much of each episode, from the end, the joint is frozen for
     seed: int = 0
+    # Shifts that make another domain of the same data (sim2real's severity sweeps):
+    action_noise: float = 0.0  # Gaussian noise on every action value, in standard deviations of its dimension
+    action_bias: float = 0.0  # a constant added to every action value, in standard deviations of its dimension
+    add_latency: int = 0  # frames the state arrives late against the actions (its first frame repeats)
+    rate_factor: float = 1.0  # the clock runs this many times faster: timestamps / f, fps x f
 
     def any(self) -> bool:
-        return bool(self.drop_frames or self.inject_spikes or self.add_jitter_ms or self.freeze_joint is not None)
+        return bool(self.drop_frames or self.inject_spikes or self.add_jitter_ms or self.freeze_joint is not None
+                    or self.action_noise or self.action_bias or self.add_latency or self.rate_factor != 1.0)
 
 
 def _vectors(column: pa.ChunkedArray) -> np.ndarray:
@@ -50,7 +56,39 @@ def _like(values: np.ndarray, column: pa.ChunkedArray) -> pa.Array:
     return pa.ListArray.from_arrays(offsets, flat, type=t)
 
 
-def _corrupt_episode(t: pa.Table, c: Corruption, rng, action_key, state_key) -> pa.Table:
+def _delay(x: np.ndarray, k: int) -> np.ndarray:
+    """``x`` k frames later: x'[t] = x[t - k], the first frame held for the first k."""
+    k = min(int(k), len(x))
+    return np.vstack([np.repeat(x[:1], k, axis=0), x[: len(x) - k]]) if k else x
+
+
+def _shift(t: pa.Table, c: Corruption, rng, action_key, state_key, std: np.ndarray | None) -> pa.Table:
+    """Noise and bias on the actions, latency on the state (the domain-shift defects)."""
+    if c.add_latency and state_key in t.column_names and t.num_rows:
+        s = _delay(_vectors(t[state_key]), c.add_latency)
+        t = t.set_column(t.column_names.index(state_key), state_key, _like(s, t[state_key]))
+    if not (c.action_noise or c.action_bias) or action_key not in t.column_names:
+        return t
+    a = _vectors(t[action_key])
+    if not a.size:
+        return t
+    scale = std if std is not None and std.shape == (a.shape[1],) else a.std(axis=0)
+    if c.action_noise:
+        a = a + rng.normal(0.0, 1.0, size=a.shape) * c.action_noise * scale
+    if c.action_bias:
+        a = a + c.action_bias * scale
+    return t.set_column(t.column_names.index(action_key), action_key, _like(a, t[action_key]))
+
+
+def _action_std(files: list[Path], action_key: str) -> np.ndarray | None:
+    """Each action dimension's standard deviation over the whole dataset (what noise and bias scale by)."""
+    parts = [_vectors(pq.read_table(f, columns=[action_key])[action_key]) for f in files]
+    parts = [p for p in parts if p.size]
+    return np.vstack(parts).std(axis=0) if parts else None
+
+
+def _corrupt_episode(t: pa.Table, c: Corruption, rng, action_key, state_key, std=None) -> pa.Table:
+    t = _shift(t, c, rng, action_key, state_key, std)
     n = t.num_rows
     if c.drop_frames and n > 4:
         drop = rng.choice(np.arange(1, n - 1), size=int(round(c.drop_frames * n)), replace=False)
@@ -76,6 +114,10 @@ def _corrupt_episode(t: pa.Table, c: Corruption, rng, action_key, state_key) -> 
         room = 0.45 * np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf]) if n > 1 else np.zeros(n)
         ts = ts + np.clip(noise, -room, room)
         ts[0] = max(ts[0], 0.0)
+        t = t.set_column(t.column_names.index("timestamp"), "timestamp",
+                         pa.array(ts, type=t.schema.field("timestamp").type))
+    if c.rate_factor != 1.0 and "timestamp" in t.column_names:
+        ts = t["timestamp"].to_numpy().astype(np.float64) / c.rate_factor
         t = t.set_column(t.column_names.index("timestamp"), "timestamp",
                          pa.array(ts, type=t.schema.field("timestamp").type))
     if c.freeze_joint is not None and state_key in t.column_names:
@@ -107,6 +149,7 @@ def write_corrupted(root: Path, out: Path, corruption: Corruption, files: list[P
     import pyarrow.compute as pc  # here, not at the top: importing it costs every command 70 ms
 
     rng = np.random.default_rng(corruption.seed)
+    std = _action_std(files, action_key) if corruption.action_noise or corruption.action_bias else None
     lengths: dict[int, int] = {}
     try:
         # copyfile, not copy2: the source may be read-only, and meta/ is rewritten below
@@ -116,7 +159,7 @@ def write_corrupted(root: Path, out: Path, corruption: Corruption, files: list[P
             parts = []
             for ep in pc.unique(table["episode_index"]).to_pylist():
                 part = table.filter(pc.equal(table["episode_index"], ep)).sort_by("frame_index")
-                part = _corrupt_episode(part, corruption, rng, action_key, state_key)
+                part = _corrupt_episode(part, corruption, rng, action_key, state_key, std)
                 lengths[int(ep)] = part.num_rows
                 parts.append(part)
             target = tmp / f.relative_to(root)
@@ -124,7 +167,7 @@ def write_corrupted(root: Path, out: Path, corruption: Corruption, files: list[P
             pq.write_table(pa.concat_tables(parts) if parts else table, target)
         if (root / "videos").is_dir():
             os.symlink((root / "videos").resolve(), tmp / "videos")
-        _rewrite_meta(tmp, lengths)
+        _rewrite_meta(tmp, lengths, corruption.rate_factor)
         (tmp / "calibra_corruption.json").write_text(json.dumps(asdict(corruption), indent=2))
         os.replace(tmp, out)
     except BaseException:
@@ -133,11 +176,12 @@ def write_corrupted(root: Path, out: Path, corruption: Corruption, files: list[P
     return lengths
 
 
-def _rewrite_meta(root: Path, lengths: dict[int, int]) -> None:
-    """Per-episode lengths, dataset index ranges and total_frames, as the new data has them."""
+def _rewrite_meta(root: Path, lengths: dict[int, int], rate_factor: float = 1.0) -> None:
+    """Per-episode lengths, dataset index ranges, total_frames and fps, as the new data has them."""
     info_path = root / layout.INFO_PATH
     info = json.loads(info_path.read_text())
     info["total_frames"] = sum(lengths.values())
+    info["fps"] = info["fps"] * rate_factor
     info_path.write_text(json.dumps(info, indent=4))
     jsonl = root / layout.EPISODES_JSONL
     if jsonl.exists():
