@@ -127,6 +127,12 @@ class Dataset:
         write_table(self._cat, result)
         return result
 
+    def save_coreset(self, episodes: list[int], strategy: str, parameters: dict) -> dict:
+        """Keep ``episodes`` as this dataset's coreset table (chosen elsewhere, e.g. by sim2real)."""
+        from calibra.coreset.prune import write_choice
+
+        return write_choice(self._cat, episodes, strategy, parameters)
+
     def diagnose_regime(self) -> dict:
         """LOW / MODERATE / HIGH noise (contact or not), why, and the prune configuration to use."""
         from calibra.coreset.quality import diagnose_regime

@@ -200,6 +200,18 @@ def _nothing_passes(source: str, failed: list[list[str]], params: dict) -> str:
             f"or pass --no-quality-filter")
 
 
+def write_choice(cat: Catalog, keep: list[int], strategy: str, parameters: dict) -> dict:
+    """Keep ``keep`` (in that order of preference) as the coreset table, chosen by another command
+    (sim2real --select-nearest); return the coreset's summary."""
+    ids = [r[0] for r in cat.con.execute("SELECT episode_index FROM episodes ORDER BY 1").fetchall()]
+    rank = {int(e): i for i, e in enumerate(keep)}
+    episodes = [{"episode_index": e, "decision": "keep" if e in rank else "not_selected", "rank": rank.get(e),
+                 "quality": None, "diversity": None, "failed": []} for e in ids]
+    result = {"strategy": strategy, "parameters": parameters, "episodes": episodes}
+    write_table(cat, result)
+    return {"strategy": strategy, "keep_episode_ids": sorted(rank), "parameters": parameters}
+
+
 def write_table(cat: Catalog, result: dict) -> None:
     """coreset.parquet in the workspace; the catalog's ``coreset`` view appears at its next build."""
     rows = result["episodes"]

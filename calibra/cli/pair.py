@@ -1,0 +1,51 @@
+"""What the two-dataset commands (sim2real, transfer) share: each side's reading options, given
+as --<side>-option KEY=VALUE, checked before any work, and the two datasets opened."""
+
+from contextlib import contextmanager
+
+import typer
+
+from calibra.cli import common
+from calibra.reports.two_datasets import check_pair
+
+# Keys a side's option may set: the source flags, and the action / state columns.
+KEYS = {name: kind for _, name, kind, _ in common.SOURCE_FLAGS} | {"action_key": str | None, "state_key": str | None}
+NUMBERS = {"fps", "split_gap_s"}
+
+
+def parse(items: list[str] | None, flag: str) -> dict:
+    """['fps=5', 'action_topic=/cmd'] -> {'fps': 5.0, 'action_topic': '/cmd'}."""
+    out = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep or key not in KEYS:
+            raise typer.BadParameter(f"'{item}' is not KEY=VALUE with KEY one of {', '.join(KEYS)}", param_hint=flag)
+        if key in NUMBERS:
+            try:
+                out[key] = float(value)
+            except ValueError:
+                raise typer.BadParameter(f"'{item}': {key} is a number", param_hint=flag) from None
+        else:
+            out[key] = value
+    return out
+
+
+@contextmanager
+def opened_pair(first: str, second: str, options_first: dict, options_second: dict, workspace, quiet: bool):
+    """Both datasets, opened (landed and materialised), closed afterwards."""
+    check_pair(first, second, options_first, options_second)
+    sides = []
+    try:
+        for source, options in ((first, options_first), (second, options_second)):
+            keys = {k: options.pop(k) for k in ("action_key", "state_key") if k in options}
+            src = common.SourceArgs(workspace, keys.get("action_key"), keys.get("state_key"), options)
+            with common.progress(not quiet) as step:
+                from calibra.dataset import open_dataset
+
+                sides.append(open_dataset(source, src.workspace, src.action_key, src.state_key, on_step=step,
+                                          source_options=src.options))
+        yield sides
+    finally:
+        for ds in sides:
+            ds.close()
