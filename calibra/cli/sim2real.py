@@ -53,7 +53,8 @@ def sim2real(
     real_option: Annotated[list[str] | None, typer.Option(
         "--real-option", help="How to read REAL, likewise.")] = None,
     select_nearest: Annotated[int | None, typer.Option(
-        "--select-nearest", min=1, help="Keep the K sim episodes nearest the real distribution as SIM's coreset.")] = None,
+        "--select-nearest", min=1,
+        help="Keep the K sim episodes nearest the real distribution as SIM's coreset.")] = None,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write the report (JSON) here.")] = None,
     workspace: common.Workspace = None,
     json_out: common.JsonFlag = False,

@@ -165,8 +165,9 @@ def compare(sim: Dataset, real: Dataset) -> dict:
         action_rows, action_match = _dimension_rows(con, sim, real, "action")
         state_rows, state_match = _dimension_rows(con, sim, real, "state")
         if not action_rows and not state_rows:
+            unmatched = f"action: {action_match['unmatched']}, state: {state_match['unmatched']}"
             raise BadInput(sim.info["source"], f"shares no action or state dimension with {real.info['source']} "
-                                               f"(action: {action_match['unmatched']}, state: {state_match['unmatched']})")
+                                               f"({unmatched})")
         joint = _joint(con, sim, real, action_rows)
         dynamics = _dynamics(con, sim, real, state_match, action_match)
     finally:

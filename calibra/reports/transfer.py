@@ -19,7 +19,8 @@ from calibra.reports.query import run_sql
 SIDES = ("source", "target")
 ORDER = ("DIRECT", "ADAPT", "DIFFICULT", "INCOMPATIBLE")
 EXIT = {"DIRECT": ExitCode.OK, "ADAPT": ExitCode.OK, "DIFFICULT": ExitCode.WARN, "INCOMPATIBLE": ExitCode.FAIL}
-RATIO_LEVELS = {"control_frequency": (1.05, 2.0, 4.0), "episode_length": (1.5, 3.0, 6.0)}  # DIRECT/ADAPT/DIFFICULT up to
+# The larger over the smaller, at most: DIRECT, ADAPT, DIFFICULT (beyond: INCOMPATIBLE).
+RATIO_LEVELS = {"control_frequency": (1.05, 2.0, 4.0), "episode_length": (1.5, 3.0, 6.0)}
 LDLJ_LEVELS = (2.0, 5.0, 10.0)
 OVERLAP_LEVELS = (0.8, 0.5, 0.2)  # at least: DIRECT, ADAPT, DIFFICULT
 P1, P99 = 2, 198  # indices of the 1st and 99th percentiles in two_datasets.PROBS

@@ -80,7 +80,8 @@ def summaries(con, side: str, role: str) -> dict[int, dict]:
             for r in run_sql(con, sql, {"probs": PROBS}).to_pylist()}
 
 
-def bin_counts(con, side: str, role: str, dims: list[int], lows: list[float], highs: list[float]) -> dict[int, np.ndarray]:
+def bin_counts(con, side: str, role: str, dims: list[int], lows: list[float],
+               highs: list[float]) -> dict[int, np.ndarray]:
     """0-based dimension -> its counts in BINS bins over the given edges."""
     sql = catalog.render("two_datasets/dimension_bins", side=side, role=role)
     out = {d: np.zeros(BINS) for d in dims}
