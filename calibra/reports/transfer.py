@@ -23,7 +23,7 @@ EXIT = {"DIRECT": ExitCode.OK, "ADAPT": ExitCode.OK, "DIFFICULT": ExitCode.WARN,
 RATIO_LEVELS = {"control_frequency": (1.05, 2.0, 4.0), "episode_length": (1.5, 3.0, 6.0)}
 LDLJ_LEVELS = (2.0, 5.0, 10.0)
 OVERLAP_LEVELS = (0.8, 0.5, 0.2)  # at least: DIRECT, ADAPT, DIFFICULT
-P1, P99 = 2, 198  # indices of the 1st and 99th percentiles in two_datasets.PROBS
+P1, P99 = 1, 99  # indices of the 1st and 99th percentiles in two_datasets.PROBS
 EEF_WORDS = ("eef", "ee_", "cartesian", "xyz", "pose", "quat")
 
 

@@ -15,7 +15,7 @@ from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.reports.query import run_sql
 
-PROBS = [i / 200 for i in range(201)]  # the quantile grid W1 and KS are read from
+PROBS = [i / 100 for i in range(101)]  # the quantile grid W1 and KS are read from (exact quantile_disc)
 BINS = 32
 SAMPLE_FRAMES = 1000  # per side, for the joint (energy) test: about this many, chosen by a hash
 SAMPLE_TRANSITIONS = 20000  # per side, for the dynamics gap
