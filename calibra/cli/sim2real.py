@@ -68,7 +68,9 @@ def sim2real(
     """
     options = pair.parse(sim_option, "--sim-option"), pair.parse(real_option, "--real-option")
     with pair.opened_pair(sim, real, *options, workspace, json_out) as (s, r):
-        result = report.compare(s, r)
+        with common.progress(not json_out) as step:
+            step("comparing the two catalogs (quantiles, bins, samples)")
+            result = report.compare(s, r)
         if select_nearest:
             if select_nearest > s.info["n_episodes"]:
                 raise BadInput(sim, f"--select-nearest {select_nearest}: it has {s.info['n_episodes']} episodes")

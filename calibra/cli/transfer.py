@@ -30,7 +30,9 @@ def transfer(
     """
     options = pair.parse(source_option, "--source-option"), pair.parse(target_option, "--target-option")
     with pair.opened_pair(source, target, *options, workspace, json_out) as (s, t):
-        result = report.compare(s, t)
+        with common.progress(not json_out) as step:
+            step("comparing the two catalogs")
+            result = report.compare(s, t)
     if json_out:
         common.print_json(result)
     else:
