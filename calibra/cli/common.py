@@ -18,7 +18,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn
 from calibra.errors import CalibraError
 from calibra.exit_codes import ExitCode
 
-out = Console(soft_wrap=False)
+# A pipe or a file (cron's `>> log`) has no width: rich would squeeze every table into 80 columns.
+out = Console(soft_wrap=False, width=None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 160)
 err = Console(stderr=True)
 
 Source = Annotated[str, typer.Argument(

@@ -14,10 +14,11 @@ from calibra.project.trend import trend
 
 
 def _home(project: Path | None, workspace: str | None) -> tuple[Path, str | None]:
-    """The workspace whose history to read: the project's (named, or calibra.yml here), else --workspace."""
-    if project is not None or (workspace is None and any(Path(n).is_file() for n in config.PROJECT_FILES)):
+    """The workspace whose history to read: the project's (named, or calibra.yml here: its own
+    `workspace:` first, as `calibra run` does), else --workspace / $CALIBRA_HOME."""
+    if project is not None or any(Path(n).is_file() for n in config.PROJECT_FILES):
         spec = config.load(project)
-        return ws.home(spec.workspace), spec.name
+        return ws.home(spec.workspace or workspace), spec.name
     return ws.home(workspace), None
 
 

@@ -6,6 +6,7 @@ from contextlib import contextmanager
 import typer
 
 from calibra.cli import common
+from calibra.errors import BadInput
 from calibra.reports.two_datasets import check_pair
 
 # Keys a side's option may set: the source flags, and the action / state columns.
@@ -32,20 +33,30 @@ def parse(items: list[str] | None, flag: str) -> dict:
 
 
 @contextmanager
-def opened_pair(first: str, second: str, options_first: dict, options_second: dict, workspace, quiet: bool):
-    """Both datasets, opened (landed and materialised), closed afterwards."""
-    check_pair(first, second, options_first, options_second)
-    sides = []
-    try:
-        for source, options in ((first, options_first), (second, options_second)):
-            keys = {k: options.pop(k) for k in ("action_key", "state_key") if k in options}
-            src = common.SourceArgs(workspace, keys.get("action_key"), keys.get("state_key"), options)
-            with common.progress(not quiet) as step:
-                from calibra.dataset import open_dataset
+def opened_pair(first: str, second: str, options_first: dict, options_second: dict, workspace, quiet: bool,
+                sides: tuple[str, str]):
+    """Both datasets, opened (landed and materialised), closed afterwards. A side's bad input
+    names the side and its own option flag."""
+    from calibra.dataset import open_dataset
 
-                sides.append(open_dataset(source, src.workspace, src.action_key, src.state_key, on_step=step,
-                                          source_options=src.options))
-        yield sides
+    check_pair(first, second, options_first, options_second)
+    opened = []
+    try:
+        for source, options, side in ((first, options_first, sides[0]), (second, options_second, sides[1])):
+            keys = {k: options.pop(k) for k in ("action_key", "state_key") if k in options}
+            try:
+                with common.progress(not quiet) as step:
+                    ds = open_dataset(source, workspace, keys.get("action_key"), keys.get("state_key"),
+                                      on_step=step, source_options=options)
+            except BadInput as exc:
+                raise BadInput(exc.path, f"({side}) " + exc.problem.replace("--format", f"--{side}-option format=…")
+                               .replace("pass --fps", f"pass --{side}-option fps=HZ")) from None
+            opened.append(ds)
+            if ds._cat.remembered:
+                common.err.print(f"[dim]note: {side} read as it was landed "
+                                 f"({common.describe_options(ds._cat.remembered)}); pass --{side}-option to change "
+                                 "that[/]", highlight=False, soft_wrap=True)
+        yield opened
     finally:
-        for ds in sides:
+        for ds in opened:
             ds.close()

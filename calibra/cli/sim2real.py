@@ -42,6 +42,8 @@ def _print(r: dict) -> None:
                          "held-out real episodes as on held-out sim ones", highlight=False)
     for i, step in enumerate(r["recommendations"], 1):
         common.out.print(f"  {i}. {step}", highlight=False)
+    for note in r["notes"]:
+        common.out.print(f"[yellow]note:[/] {note}", highlight=False)
 
 
 @common.handle_errors
@@ -67,7 +69,7 @@ def sim2real(
     ../shared/data/lerobot_v21_unitree_g1_inspire
     """
     options = pair.parse(sim_option, "--sim-option"), pair.parse(real_option, "--real-option")
-    with pair.opened_pair(sim, real, *options, workspace, json_out) as (s, r):
+    with pair.opened_pair(sim, real, *options, workspace, json_out, ("sim", "real")) as (s, r):
         with common.progress(not json_out) as step:
             step("comparing the two catalogs (quantiles, bins, samples)")
             result = report.compare(s, r)

@@ -29,7 +29,7 @@ def transfer(
     Example: calibra transfer ../shared/data/lerobot_v30_piper_act_grape ../shared/data/lerobot_v30_so101_record_test
     """
     options = pair.parse(source_option, "--source-option"), pair.parse(target_option, "--target-option")
-    with pair.opened_pair(source, target, *options, workspace, json_out) as (s, t):
+    with pair.opened_pair(source, target, *options, workspace, json_out, ("source", "target")) as (s, t):
         with common.progress(not json_out) as step:
             step("comparing the two catalogs")
             result = report.compare(s, t)
@@ -47,4 +47,6 @@ def transfer(
         common.out.print(t)
         for i, step in enumerate(result["recommendations"], 1):
             common.out.print(f"  {i}. {step}", highlight=False)
+        for note in result["notes"]:
+            common.out.print(f"[yellow]note:[/] {note}", highlight=False)
     raise typer.Exit(result["exit_code"])

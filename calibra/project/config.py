@@ -33,6 +33,8 @@ DATASET_KEYS = {
     "options": f"how to read the source: {', '.join(DATASET_OPTIONS)}",
 }
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+POLICIES = ("act", "diffusion", "gr00t", "pi0")
+CONTROL_MODES = ("position", "velocity")
 
 
 @dataclass
@@ -161,8 +163,27 @@ def _dataset(path: Path, name: str, entry) -> DatasetSpec:
     for text_key in ("reference", "policy", "control_mode"):
         if entry.get(text_key) is not None and not isinstance(entry[text_key], str):
             _fail(path, f"{key}.{text_key}", "must be a name")
+    for text_key, allowed in (("policy", POLICIES), ("control_mode", CONTROL_MODES)):
+        if entry.get(text_key) is not None and entry[text_key] not in allowed:
+            _fail(path, f"{key}.{text_key}", f"'{entry[text_key]}' is not one of {', '.join(allowed)}")
     return DatasetSpec(name, source, entry.get("reference"), entry.get("policy"), entry.get("control_mode"),
                        dict(options), _check_specs(path, entry.get("checks"), f"{key}.checks"))
+
+
+def _check_references(path: Path, project: "Project") -> None:
+    """Every named reference exists, and every check that reads one has one."""
+    from calibra.reports.references import all_references
+
+    known = all_references(project.workspace)
+    for name, d in project.datasets.items():
+        if d.reference is not None and d.reference not in known:
+            _fail(path, f"datasets.{name}.reference", f"'{d.reference}' is not a known reference profile "
+                                                      f"(`calibra references` lists them)")
+        if d.reference is None:
+            for c in project.checks_for(d):
+                if c.kind == "metric" and "reference." in c.text:
+                    _fail(path, f"{c.where}.check", f"'{c.text}' reads a reference, and datasets.{name} has none "
+                                                    "(add `reference:` to it)")
 
 
 def load(path: str | Path | None = None) -> Project:
@@ -185,11 +206,16 @@ def load(path: str | Path | None = None) -> Project:
     if not isinstance(datasets, dict) or not datasets:
         _fail(path, "datasets", "needs at least one dataset (name: {source: PATH})")
     workspace = data.get("workspace")
-    return Project(
+    sql_checks = (path.parent / str(data.get("sql_checks") or "checks")).resolve()
+    if data.get("sql_checks") and not sql_checks.is_dir():
+        _fail(path, "sql_checks", f"'{data['sql_checks']}' is not a folder (relative to {path.name})")
+    project = Project(
         path=path,
         name=str(data.get("name") or path.parent.name),
         workspace=(path.parent / str(workspace)).resolve() if workspace else None,
-        sql_checks=(path.parent / str(data.get("sql_checks") or "checks")).resolve(),
+        sql_checks=sql_checks,
         datasets={str(n): _dataset(path, str(n), e) for n, e in datasets.items()},
         checks=_check_specs(path, data.get("checks"), "checks"),
     )
+    _check_references(path, project)
+    return project

@@ -73,17 +73,26 @@ def _failing_episodes(ds: Dataset):
 
 
 def _sql_results(ds: Dataset, found: list[checks.SqlCheck]) -> list[Result]:
-    """The project's SQL checks on a connection of their own, read-only and sandboxed."""
+    """The project's SQL checks, last, on one read-only sandboxed connection (the sandbox locks
+    the database's configuration for every connection to it in this process, so it comes after
+    everything else this dataset needs)."""
     out = []
-    for check in found:
-        con = catalog.connect(ds.workspace, read_only=True)
-        try:
-            rows = run_user_sql(con, ds.workspace, ds.info, check.sql).to_pylist()
-        except QueryError as exc:
-            out.append(Result(check.name, "sql", check.severity, "error", f"{check.path.name}: {exc}"))
+    if not found:
+        return out
+    con = catalog.connect(ds.workspace, read_only=True)
+    try:
+        results = []
+        for check in found:
+            try:
+                results.append((check, run_user_sql(con, ds.workspace, ds.info, check.sql).to_pylist()))
+            except QueryError as exc:
+                results.append((check, exc))
+    finally:
+        con.close()
+    for check, rows in results:
+        if isinstance(rows, QueryError):
+            out.append(Result(check.name, "sql", check.severity, "error", f"{check.path.name}: {rows}"))
             continue
-        finally:
-            con.close()
         message = (f"{len(rows)} offending rows" if rows else "no offending row") + \
                   (f" ({check.description})" if check.description else "")
         out.append(Result(check.name, "sql", check.severity, "fail" if rows else "pass", message,
@@ -121,11 +130,16 @@ def run(project: Project, select: list[str] | None = None, fail_on: str = "error
     """Run the project (or the ``select``-ed datasets); record the run; return what it found."""
     if fail_on not in FAIL_ON:
         raise BadInput(fail_on, f"--fail-on is one of {', '.join(FAIL_ON)}")
-    names = select or list(project.datasets)
+    names = list(dict.fromkeys(select or project.datasets))  # a name given twice runs once
     unknown = [n for n in names if n not in project.datasets]
     if unknown:
         raise BadInput(project.path, f"--select {unknown[0]}: no such dataset ({', '.join(project.datasets)})")
     found = checks.sql_checks(project.sql_checks)
+    for check in found:
+        stray = [d for d in check.datasets if d not in project.datasets]
+        if stray:
+            raise BadInput(check.path, f"datasets: '{stray[0]}' is not a dataset of the project "
+                                       f"({', '.join(project.datasets)})")
     home = ws.home(project.workspace)
     run_id, started = history.new_run_id(), _now()
     before = history.connect(home) if history.has_runs(home) else None

@@ -43,6 +43,8 @@ def readable_folders(folder: Path, info: dict) -> list[str]:
 def sandbox(con: duckdb.DuckDBPyConnection, folder: Path, info: dict) -> None:
     """Let ``con`` read only the dataset's own folders, for good: nothing else on disk or the
     network, and no setting can be changed back."""
+    if con.execute("SELECT current_setting('lock_configuration')").fetchall()[0][0]:
+        return  # sandboxed already (and for good)
     folders = ", ".join("'" + f.replace("'", "''") + "'" for f in readable_folders(folder, info))
     con.execute(f"SET allowed_directories = [{folders}]")
     con.execute("SET enable_external_access = false")

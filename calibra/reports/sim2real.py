@@ -209,6 +209,7 @@ def compare(sim: Dataset, real: Dataset) -> dict:
         "joint": joint, "dynamics": dynamics, "smoothness": smooth,
         "frequency": {"sim": rate_s, "real": rate_r}, "episode_length": {"sim": len_s, "real": len_r},
         "recommendations": _recommendations(components, action_match, state_match),
+        "notes": two_datasets.rate_notes(sim, "sim") + two_datasets.rate_notes(real, "real"),
         "sample_sizes": {"joint_frames": two_datasets.SAMPLE_FRAMES,
                          "dynamics_transitions": two_datasets.SAMPLE_TRANSITIONS},
     }

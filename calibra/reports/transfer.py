@@ -128,7 +128,8 @@ def compare(source: Dataset, target: Dataset) -> dict:
     overall = max(measured, key=ORDER.index) if measured else "INCOMPATIBLE"
     return {"source": source.info["source"], "target": target.info["source"], "level": overall,
             "exit_code": int(EXIT[overall]), "dimensions": dims, "action_type": types,
-            "matching": m.as_dict(), "recommendations": _recommendations(dims, m)}
+            "matching": m.as_dict(), "recommendations": _recommendations(dims, m),
+            "notes": two_datasets.rate_notes(source, "source") + two_datasets.rate_notes(target, "target")}
 
 
 def _recommendations(dims: dict, m: two_datasets.Matching) -> list[str]:

@@ -56,7 +56,8 @@ class Matching:
 def match(info_a: dict, info_b: dict, role: str, strict_names: bool = False) -> Matching:
     """Dimensions by name where both sides name them and share names; else by position over the
     narrower width (the rest named as unmatched, never dropped silently). With ``strict_names``,
-    two sides that both name their dimensions and share none share nothing."""
+    two sides that both name their dimensions, share no name and differ in width share nothing
+    (of the same width, the names are taken for two spellings of one layout: by position)."""
     width_a, width_b = int(info_a.get(f"{role}_dim") or 0), int(info_b.get(f"{role}_dim") or 0)
     names_a, names_b = _names(info_a, role), _names(info_b, role)
     label_a = names_a or [f"{role}[{i}]" for i in range(width_a)]
@@ -66,7 +67,7 @@ def match(info_a: dict, info_b: dict, role: str, strict_names: bool = False) -> 
         pairs = [(i, where_b[n], n) for i, n in enumerate(names_a) if n in where_b]
         return Matching(role, pairs, "name", [n for n in names_a if n not in where_b],
                         [n for n in names_b if n not in set(names_a)])
-    if strict_names and names_a and names_b:
+    if strict_names and names_a and names_b and width_a != width_b:
         return Matching(role, [], "name", label_a, label_b)
     n = min(width_a, width_b)
     pairs = [(i, i, label_a[i] if label_a[i] == label_b[i] else f"{label_a[i]} ~ {label_b[i]}") for i in range(n)]
@@ -118,6 +119,16 @@ def sample_transitions(con, side: str, n_frames: int) -> dict[str, np.ndarray] |
             return None
         out[role], rows = x, rows & ok
     return {k: v[rows] for k, v in out.items()}
+
+
+RATE_FINDINGS = ("fps_unknown", "fps_estimated", "fps_differs")  # what landing says where it had to guess
+
+
+def rate_notes(ds: Dataset, side: str) -> list[str]:
+    """What landing had to assume about a side's control rate, said where the rates are compared."""
+    rows = run_sql(ds.con, "SELECT message FROM findings WHERE \"check\" IN (SELECT unnest($checks))",
+                   {"checks": list(RATE_FINDINGS)}).to_pylist()
+    return [f"{side}: {r['message'].replace('pass --fps', f'pass --{side}-option fps=HZ')}" for r in rows]
 
 
 def check_pair(a: str, b: str, options_a: dict, options_b: dict) -> None:

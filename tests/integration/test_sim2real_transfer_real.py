@@ -79,3 +79,19 @@ def test_the_gap_grows_with_the_severity(dataset, sweep, tmp_path):
     gaps = [100 - p["pai"] for p in result["points"]]
     assert gaps == sorted(gaps) and gaps[-1] > gaps[0], gaps
     assert result["moved_most"] == result["meant"], result["drops"]
+
+
+def test_an_assumed_rate_is_said_where_rates_are_compared(tmp_path):
+    # a workspace of its own: where the shared one landed Bridge with --fps 5, that is remembered
+    own = ["--workspace", str(tmp_path)]
+    code, r = _json("sim2real", _path("rlds_bridge_v2_octo_debug"), _path("lerobot_v30_so101_record_test"), *own)
+    assert any(n.startswith("sim:") and "--sim-option fps=" in n for n in r["notes"])
+    code, t = _json("transfer", _path("isaaclab_hdf5_indy7_reach/datasets/dataset.hdf5"),
+                    _path("lerobot_v30_lingzu_bimanual_open50"), *own)
+    assert any(n.startswith("source:") and "assumed" in n for n in t["notes"])
+
+
+def test_a_sides_bad_input_names_the_side_and_its_option():
+    result = CliRunner().invoke(app, ["sim2real", str(SHARED_DATA), _path("lerobot_v30_so101_record_test")])
+    assert result.exit_code == 3
+    assert "(sim)" in result.stderr and "--sim-option format=" in result.stderr

@@ -55,6 +55,11 @@ def test_init_makes_a_project_that_runs(project):
     ("datasets:\n  a: {source: ., colour: red}\n", "datasets.a.colour"),
     ("dataset:\n  a: {source: .}\n", "dataset"),
     ("datasets: [\n", "line"),
+    ("datasets:\n  a: {source: ., policy: actt}\n", "datasets.a.policy"),
+    ("datasets:\n  a: {source: ., control_mode: torque}\n", "datasets.a.control_mode"),
+    ("datasets:\n  a: {source: ., reference: nosuchref}\n", "datasets.a.reference"),
+    ("datasets:\n  a: {source: .}\nchecks:\n  - check: ldlj <= reference.p90\n", "checks[0].check"),
+    ("datasets:\n  a: {source: .}\nsql_checks: nofolder\n", "sql_checks"),
 ])
 def test_a_bad_project_file_is_one_line_naming_the_key(tmp_path, text, key):
     (tmp_path / "calibra.yml").write_text(text)
@@ -152,3 +157,33 @@ def test_the_html_report_draws_the_history(project, tmp_path):
     assert result.exit_code in (0, 1), result.output
     page = html.read_text()
     assert 'id="history"' in page and 'data-metric="jitter_cv"' in page and "2 runs" in page
+
+
+def test_two_sql_checks_and_a_name_selected_twice(project):
+    (project / "checks" / "second.sql").write_text("-- name: every_episode\n-- severity: warn\n"
+                                                  "SELECT episode_index FROM episodes\n")
+    result = _invoke("run", project, "--select", "a", "--select", "a", "--json")
+    assert result.exit_code in (0, 1), result.output
+    (d,) = json.loads(result.stdout)["datasets"]  # a name given twice runs once
+    sql = {r["check"]: r for r in d["results"] if r["kind"] == "sql"}
+    assert set(sql) == {"no_false_starts", "every_episode"} and sql["every_episode"]["failing_rows"] == 6
+
+
+def test_a_sql_check_for_a_dataset_the_project_lacks_is_bad_input(project):
+    (project / "checks" / "other.sql").write_text("-- datasets: nosuch\nSELECT 1\n")
+    result = _invoke("run", project)
+    assert result.exit_code == 3 and "nosuch" in result.stderr and "other.sql" in result.stderr
+
+
+def test_history_reads_the_projects_workspace_whatever_calibra_home_says(project, monkeypatch, tmp_path):
+    assert _invoke("run", project).exit_code in (0, 1)
+    monkeypatch.chdir(project)
+    monkeypatch.setenv("CALIBRA_HOME", str(tmp_path / "elsewhere"))
+    shown = _invoke("history", "a")
+    assert shown.exit_code == 0, shown.output
+    assert "1 runs" in shown.stdout
+
+
+def test_the_run_table_is_whole_in_a_pipe(project):
+    result = _invoke("run", project)
+    assert "…" not in result.stdout.split("all checks")[0].split("checks failed")[0]

@@ -61,7 +61,8 @@ def _rename_dimensions(root, prefix):
 @pytest.mark.parametrize("case", ["missing", "same_path_other_options", "no_shared_dimension", "bad_option",
                                   "too_many_nearest"])
 def test_bad_input_is_one_line(make_dataset, tmp_path, case):
-    a, b = make_dataset(n_episodes=4), make_dataset(n_episodes=4, seed=2)
+    # b is 6-D: with names on both sides that share none, nothing is comparable
+    a, b = make_dataset(n_episodes=4), make_dataset(n_episodes=4, seed=2, dim=6)
     args = {"missing": [a, tmp_path / "nowhere"],
             "same_path_other_options": [a, a, "--sim-option", "fps=10"],
             "no_shared_dimension": [a, b],
