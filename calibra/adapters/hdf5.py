@@ -139,20 +139,31 @@ class _NotDemos(Exception):
     pass
 
 
+def _env_args(path: Path, h5py) -> dict:
+    """``data.attrs.env_args`` of one file, parsed ({} where absent or unreadable)."""
+    try:
+        with h5py.File(path, "r") as f:
+            raw = f["data"].attrs.get("env_args") if "data" in f else None
+    except OSError:
+        return {}
+    try:
+        env = json.loads(raw) if raw is not None else {}
+    except (TypeError, json.JSONDecodeError):
+        return {}
+    return env if isinstance(env, dict) else {}
+
+
+def _env_name(files: list[Path], h5py) -> str | None:
+    """The simulator's environment name where the files record one (Isaac Lab: Isaac-Stack-Cube-…)."""
+    return next((str(e["env_name"]) for e in (_env_args(p, h5py) for p in files[:1]) if e.get("env_name")), None)
+
+
 def _fps(requested, files: list[Path], layout: str, h5py, findings: list[Finding]) -> float:
     if requested:
         return float(requested)
     for path in files:
-        try:
-            with h5py.File(path, "r") as f:
-                raw = f["data"].attrs.get("env_args") if "data" in f else None
-        except OSError:
-            continue
-        try:
-            env = json.loads(raw) if raw is not None else {}
-        except (TypeError, json.JSONDecodeError):
-            env = {}
-        freq = (env.get("env_kwargs") or {}).get("control_freq") if isinstance(env, dict) else None
+        env = _env_args(path, h5py)
+        freq = (env.get("env_kwargs") or {}).get("control_freq")
         if isinstance(freq, int | float) and freq > 0:
             return float(freq)
     assumed = ALOHA_FPS if layout == "aloha" else ROBOMIMIC_FPS
@@ -246,7 +257,7 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
             features=list(features.values()) + [Feature(n, "uint8", [], "image") for n in sorted(images)],
             action_key=chosen["action"], state_key=chosen.get("state"), key_notes=notes,
             image_columns=sorted(images), findings=findings,
-            declared={"total_episodes": len(episodes)},
+            declared={"total_episodes": len(episodes), "env_name": _env_name(files, h5py)},
         )
     except ValueError:
         raise BadInput(root, "holds no demonstration with frames") from None

@@ -194,8 +194,13 @@ def check_destination(out, version: str | None) -> None:
         raise BadInput(out, "exists and is not empty (or not a folder): choose another --export folder")
 
 
-def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None = None) -> dict:
-    """Write ``episodes`` of a LeRobot dataset as a new LeRobot dataset in ``out``; return a summary."""
+def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None = None, transform=None,
+                   features: dict | None = None) -> dict:
+    """Write ``episodes`` of a LeRobot dataset as a new LeRobot dataset in ``out``; return a summary.
+
+    A transform (calibra retarget) passes ``transform(episode, table) -> table``, applied to each
+    episode's frames before they are written, and ``features``: info.json features it replaces
+    (a feature set to None is dropped, videos included)."""
     info_json = cat.info
     root = Path(info_json["root"])
     lerobot = info_json["format"] == "lerobot"
@@ -209,6 +214,9 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
     version = version or source_version
     out = Path(out)
     check_destination(out, version)
+    if features:
+        merged = {**(source_info.get("features") or {}), **features}
+        source_info = {**source_info, "features": {k: v for k, v in merged.items() if v is not None}}
     video_keys = [k for k, f in (source_info.get("features") or {}).items() if f.get("dtype") == "video"]
     ranges = _v30_video_ranges(root) if lerobot and source_version == "v3.0" else {}
     has_videos = bool(video_keys) and (root / "videos").is_dir() and any((root / "videos").rglob("*.mp4"))
@@ -221,6 +229,8 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
     tmp = ws.temp_path_beside(out)
     tmp.mkdir(parents=True)
     frames = _source_frames(root, rows, kept) if lerobot else _steps_frames(cat, kept, step_tasks)
+    if transform is not None:
+        frames = ((ep, transform(ep, table)) for ep, table in frames)
     tasks = _tasks(root, source_version) if lerobot else [(i, t) for t, i in step_tasks.items()]
     try:
         summary = _write(root, tmp, source_info, version, source_version, frames, task_of, video_keys, ranges, tasks)

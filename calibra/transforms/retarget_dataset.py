@@ -1,0 +1,153 @@
+"""calibra retarget on a landed dataset: every episode's absolute end-effector poses (the action's
+first seven values, or the state landed from --obs-key-pos / --obs-key-quat) turned into
+local-frame deltas, written as LeRobot v3.0 (then audited) or one .npz per episode, with the
+round-trip drift measured on every episode."""
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from calibra.dataset import Dataset
+from calibra.engine import kernels
+from calibra.engine import workspace as ws
+from calibra.errors import BadInput
+from calibra.transforms import retarget as math_
+from calibra.transforms.retarget import QUAT_ORDERS
+
+FORMATS = ("lerobot", "npz")
+DELTA_NAMES = ["dx", "dy", "dz", "droll", "dpitch", "dyaw"]
+UNIT_QUATERNION = 1e-3  # |q| further from 1 than this: not a quaternion, the episode is skipped
+MANIFEST = "retarget_manifest.json"
+
+
+def quat_order(ds: Dataset, asked: str | None) -> str:
+    """The quaternion layout: as asked, else what the source says (Isaac Lab stores w first)."""
+    if asked is not None:
+        if asked not in QUAT_ORDERS:
+            raise BadInput(asked, f"--quat-order is one of {', '.join(QUAT_ORDERS)}")
+        return asked
+    env = str((ds.info.get("declared") or {}).get("env_name") or "")
+    if env.startswith("Isaac"):
+        return "wxyz"
+    raise BadInput(ds.info["source"], "does not say how its quaternions are laid out: pass --quat-order xyzw or wxyz")
+
+
+def _episodes(ds: Dataset, role: str):
+    """(episode, timestamps, poses (T, >=7), actions) per episode, read in one ordered pass."""
+    table = ds.con.sql(f"SELECT episode_index, timestamp, {role} AS pose, action FROM steps "
+                       "ORDER BY episode_index, frame_index").to_arrow_table()
+    ep = table["episode_index"].to_numpy()
+    t = table["timestamp"].to_numpy().astype(np.float64)
+    pose, pose_ok, _ = kernels.list_rows(table["pose"].combine_chunks(), None)
+    action, action_ok, _ = kernels.list_rows(table["action"].combine_chunks(), None)
+    if pose is None:
+        raise BadInput(ds.info["source"], f"has no {role} to read poses from")
+    starts = np.flatnonzero(np.r_[True, ep[1:] != ep[:-1]]) if ep.size else np.zeros(0, dtype=int)
+    for a, b in zip(starts, np.r_[starts[1:], ep.size], strict=True):
+        yield int(ep[a]), t[a:b], pose[a:b].astype(np.float64), (pose_ok[a:b] & action_ok[a:b]).all(), \
+            action[a:b].astype(np.float64) if action is not None else None
+
+
+def convert(ds: Dataset, role: str, order: str, carried: list[int], pad: bool) -> tuple[dict, dict, list]:
+    """episode -> (actions (T-1 or T, 6+g), the frames kept), the drift per episode, and the skipped."""
+    width = int(ds.info.get(f"{role}_dim") or 0)
+    if width < 7:
+        raise BadInput(ds.info["source"], f"its {role} has {width} values: a pose needs 7 (x, y, z and a "
+                                          "quaternion); name the pose keys with --obs-key-pos / --obs-key-quat")
+    converted, drifts, skipped = {}, {}, []
+    for ep, t, pose, ok, action in _episodes(ds, role):
+        if len(t) < 2 or not ok or not np.isfinite(pose[:, :7]).all():
+            skipped.append({"episode_index": ep, "why": "fewer than 2 frames" if len(t) < 2 else "missing values"})
+            continue
+        quat = pose[:, 3:7]
+        if np.abs(np.linalg.norm(quat, axis=1) - 1).max() > UNIT_QUATERNION:
+            skipped.append({"episode_index": ep, "why": "values 3-6 are not unit quaternions"})
+            continue
+        deltas = math_.to_deltas(pose[:, :3], quat, order)
+        drifts[ep] = math_.drift(pose[:, :3], quat, deltas, order)
+        # delta i moves frame i's pose to frame i+1's: it is frame i's action; the gripper is frame i's
+        grip = action[:-1, carried] if carried and action is not None else np.zeros((len(deltas), 0))
+        rows = np.hstack([deltas, grip])
+        if pad:
+            rows = np.vstack([rows, np.hstack([np.zeros(6), action[-1, carried] if carried else []])])
+        converted[ep] = (rows, len(rows))
+    return converted, drifts, skipped
+
+
+def _write_npz(ds: Dataset, converted: dict, out: Path) -> None:
+    tmp = ws.temp_folder(out.parent, f".{out.name}.")
+    try:
+        table = ds.con.sql("SELECT episode_index, timestamp, state FROM steps ORDER BY episode_index, frame_index") \
+            .to_arrow_table()
+        ep = table["episode_index"].to_numpy()
+        state, _, _ = kernels.list_rows(table["state"].combine_chunks(), None)
+        t = table["timestamp"].to_numpy()
+        for e, (rows, n) in converted.items():
+            mine = np.flatnonzero(ep == e)[:n]
+            np.savez(tmp / f"episode_{e:06d}.npz", actions=rows, timestamps=t[mine],
+                     states=state[mine] if state is not None else np.zeros((n, 0)))
+        os.replace(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _write_lerobot(ds: Dataset, converted: dict, out: Path, names: list[str]) -> dict:
+    def transform(ep: int, table: pa.Table) -> pa.Table:
+        rows, n = converted[ep]
+        table = table.slice(0, n)
+        action = pa.FixedSizeListArray.from_arrays(pa.array(rows.astype(np.float32).ravel()), rows.shape[1])
+        table = table.set_column(table.column_names.index("action"), "action", action)
+        return table.set_column(table.column_names.index("frame_index"), "frame_index",
+                                pa.array(np.arange(n, dtype=np.int64)))
+
+    width = len(names)
+    features = {"action": {"dtype": "float32", "shape": [width], "names": names}}
+    info_json = Path(ds.info["root"]) / "meta" / "info.json"
+    source_features = json.loads(info_json.read_text()).get("features", {}) if ds.info["format"] == "lerobot" else {}
+    videos = [k for k, f in source_features.items() if f.get("dtype") == "video"]
+    features.update({k: None for k in videos})  # a new frame grid: the videos no longer line up
+    return ds.export(sorted(converted), out, "v3.0", transform=transform, features=features)
+
+
+def retarget(ds: Dataset, out, role: str = "action", order: str | None = None, pad: bool = False,
+             fmt: str = "lerobot", gripper_dims: list[int] | None = None) -> dict:
+    """Convert every episode; write ``out``; return the summary (what `calibra retarget --json` prints)."""
+    if fmt not in FORMATS:
+        raise BadInput(fmt, f"--format is one of {', '.join(FORMATS)}")
+    out = Path(out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise BadInput(out, "exists and is not empty: choose another --out")
+    order = quat_order(ds, order)
+    action_dim = int(ds.info.get("action_dim") or 0)
+    if gripper_dims is None:
+        gripper_dims = list(range(7, action_dim)) if role == "action" else list(ds.info.get("gripper_dims") or [])
+    bad = [d for d in gripper_dims if not 0 <= d < action_dim]
+    if bad:
+        raise BadInput(ds.info["source"], f"--gripper-dims {bad[0]}: the action has {action_dim} dimensions")
+    converted, drifts, skipped = convert(ds, role, order, gripper_dims, pad)
+    if not converted:
+        raise BadInput(ds.info["source"], f"no episode could be converted ({skipped[:3]})")
+    names = DELTA_NAMES + [f"gripper[{d}]" for d in gripper_dims]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    written = _write_lerobot(ds, converted, out, names) if fmt == "lerobot" else None
+    if fmt == "npz":
+        _write_npz(ds, converted, out)
+    manifest = {
+        "source": ds.info["source"], "poses_from": role, "quat_order": order, "euler": "intrinsic XYZ, radians",
+        "action_names": names, "padded": pad, "format": fmt,
+        "episodes_converted": len(converted), "episodes_skipped": skipped,
+        "action_shape": f"(T{'' if pad else '-1'}, {len(names)})",
+        "units": "positions in the source's units (metres for Isaac Lab and robomimic), angles in radians",
+        "round_trip_drift": {"max_position": max(p for p, _ in drifts.values()),
+                             "max_rotation_rad": max(r for _, r in drifts.values())},
+        "per_episode": {str(e): {"frames": converted[e][1], "drift_position": p, "drift_rotation_rad": r}
+                        for e, (p, r) in drifts.items()},
+    }
+    ws.write_json(out / MANIFEST, manifest)
+    if written:
+        manifest["export"] = written
+    return manifest
