@@ -64,6 +64,13 @@ def plant_nan(root: Path, episode: int, frame: int, dim: int) -> None:
     pq.write_table(t, victim)
 
 
+def shared_path(name: str) -> str:
+    """The path of ``name`` under ../shared/data, or skip the test saying the folder is absent."""
+    if not (SHARED_DATA / name).exists():
+        pytest.skip(NO_SHARED_DATA)
+    return str(SHARED_DATA / name)
+
+
 def shared_datasets(prefix: str) -> list[Path]:
     if not SHARED_DATA.is_dir():
         return []

@@ -11,16 +11,10 @@ import pytest
 from typer.testing import CliRunner
 
 from calibra.cli.main import app
-from tests.conftest import NO_SHARED_DATA, SHARED_DATA
+from tests.conftest import SHARED_DATA, shared_path
 
 pytestmark = pytest.mark.integration
 FRANKA = "isaaclab_hdf5_franka_stack_cube/datasets"
-
-
-def _path(name):
-    if not (SHARED_DATA / name).exists():
-        pytest.skip(NO_SHARED_DATA)
-    return str(SHARED_DATA / name)
 
 
 def _json(*args):
@@ -30,12 +24,13 @@ def _json(*args):
 
 
 def test_franka_against_its_generated_demos_is_low_or_medium():
-    code, r = _json("sim2real", _path(f"{FRANKA}/dataset.hdf5"), _path(f"{FRANKA}/generated_dataset_small.hdf5"))
+    code, r = _json("sim2real", shared_path(f"{FRANKA}/dataset.hdf5"),
+                    shared_path(f"{FRANKA}/generated_dataset_small.hdf5"))
     assert r["risk"] in ("LOW", "MEDIUM") and code == 0
 
 
 def test_franka_sim_against_the_unitree_robot_is_high_or_critical_and_names_the_dimensions():
-    code, r = _json("sim2real", _path(f"{FRANKA}/dataset.hdf5"), _path("lerobot_v21_unitree_g1_inspire"))
+    code, r = _json("sim2real", shared_path(f"{FRANKA}/dataset.hdf5"), shared_path("lerobot_v21_unitree_g1_inspire"))
     assert r["risk"] in ("HIGH", "CRITICAL") and code in (1, 2)
     unmatched = r["matching"]["action"]["unmatched"]["b"]
     assert len(unmatched) == 26 - 7 and "kRightHandPinky" in " ".join(unmatched)
@@ -48,7 +43,7 @@ def test_franka_sim_against_the_unitree_robot_is_high_or_critical_and_names_the_
      {"INCOMPATIBLE", "DIFFICULT"}),
 ])
 def test_transfer_between_embodiments(source, target, levels):
-    code, r = _json("transfer", _path(source), _path(target))
+    code, r = _json("transfer", shared_path(source), shared_path(target))
     assert code == {"DIRECT": 0, "ADAPT": 0, "DIFFICULT": 1, "INCOMPATIBLE": 2}[r["level"]]
     if levels:
         assert r["level"] in levels
@@ -72,7 +67,7 @@ SWEEP = _sweep_module()
 @pytest.mark.parametrize("dataset", [f"{FRANKA}/dataset.hdf5", "lerobot_v30_piper_act_grape"])
 @pytest.mark.parametrize("sweep", list(SWEEP.SWEEPS))
 def test_the_gap_grows_with_the_severity(dataset, sweep, tmp_path):
-    source = Path(_path(dataset))
+    source = Path(shared_path(dataset))
     base = SWEEP.baseline(source, tmp_path, tmp_path / "ws")
     levels = SWEEP.SWEEPS[sweep][1][::2] + SWEEP.SWEEPS[sweep][1][-1:]  # three of the four severities
     result = SWEEP.sweep(base, sweep, tmp_path, tmp_path / "ws", levels=levels)
@@ -84,14 +79,15 @@ def test_the_gap_grows_with_the_severity(dataset, sweep, tmp_path):
 def test_an_assumed_rate_is_said_where_rates_are_compared(tmp_path):
     # a workspace of its own: where the shared one landed Bridge with --fps 5, that is remembered
     own = ["--workspace", str(tmp_path)]
-    code, r = _json("sim2real", _path("rlds_bridge_v2_octo_debug"), _path("lerobot_v30_so101_record_test"), *own)
+    code, r = _json("sim2real", shared_path("rlds_bridge_v2_octo_debug"),
+                    shared_path("lerobot_v30_so101_record_test"), *own)
     assert any(n.startswith("sim:") and "--sim-option fps=" in n for n in r["notes"])
-    code, t = _json("transfer", _path("isaaclab_hdf5_indy7_reach/datasets/dataset.hdf5"),
-                    _path("lerobot_v30_lingzu_bimanual_open50"), *own)
+    code, t = _json("transfer", shared_path("isaaclab_hdf5_indy7_reach/datasets/dataset.hdf5"),
+                    shared_path("lerobot_v30_lingzu_bimanual_open50"), *own)
     assert any(n.startswith("source:") and "assumed" in n for n in t["notes"])
 
 
 def test_a_sides_bad_input_names_the_side_and_its_option():
-    result = CliRunner().invoke(app, ["sim2real", str(SHARED_DATA), _path("lerobot_v30_so101_record_test")])
+    result = CliRunner().invoke(app, ["sim2real", str(SHARED_DATA), shared_path("lerobot_v30_so101_record_test")])
     assert result.exit_code == 3
     assert "(sim)" in result.stderr and "--sim-option format=" in result.stderr
