@@ -24,9 +24,9 @@ def _clean(value):
     return value
 
 
-def _episode_rates(cat: Catalog) -> dict:
+def episode_rates(con) -> dict:
     """The lowest and highest rate of an episode (the same where the dataset has one rate)."""
-    low, high = cat.con.execute("SELECT min(fps), max(fps) FROM episodes").fetchall()[0]
+    low, high = con.execute("SELECT min(fps), max(fps) FROM episodes").fetchall()[0]
     return {"min": low, "max": high}
 
 
@@ -41,7 +41,7 @@ def summary(cat: Catalog) -> dict:
         "revision": info.get("revision"),
         "robot": info.get("robot"),
         "fps": None if info.get("rates_differ") else info["fps"],  # no one rate where the episodes differ
-        "episode_fps": _episode_rates(cat),
+        "episode_fps": episode_rates(cat.con),
         "n_episodes": info["n_episodes"],
         "n_frames": info["n_frames"],
         "action_key": info["action_key"],

@@ -45,10 +45,10 @@ def level(score: float) -> str:
     return next(name for name, floor in LEVELS if score >= floor - 1e-12)
 
 
-def _dimension_rows(con, sim: Dataset, real: Dataset, role: str) -> tuple[list[dict], dict]:
+def _dimension_rows(con, sim: Dataset, real: Dataset, role: str) -> tuple[list[dict], two_datasets.Matching]:
     m = two_datasets.match(sim.info, real.info, role, strict_names=True)
     if not m.pairs:
-        return [], m.as_dict()
+        return [], m
     a, b = two_datasets.summaries(con, "sim", role), two_datasets.summaries(con, "real", role)
     pairs = [(i, j, name) for i, j, name in m.pairs if i in a and j in b]
     lows = [min(a[i]["lo"], b[j]["lo"]) for i, j, _ in pairs]
@@ -64,7 +64,7 @@ def _dimension_rows(con, sim: Dataset, real: Dataset, role: str) -> tuple[list[d
                      "kl_sim_real": distances.kl(ca[i], cb[j]), "coverage": distances.coverage(ca[i], cb[j]),
                      "sim_mean": a[i]["mean"], "real_mean": b[j]["mean"], "sim_std": a[i]["std"],
                      "real_std": b[j]["std"]})
-    return rows, m.as_dict()
+    return rows, m
 
 
 def _joint(con, sim: Dataset, real: Dataset, action_rows: list[dict]) -> dict:
@@ -99,16 +99,15 @@ def _standardised(rows: dict, train: np.ndarray, si: list[int], ai: list[int]):
     return (s - mean_s) / std_s, (a - mean_a) / std_a, (ds - mean_d) / std_d
 
 
-def _dynamics(con, sim: Dataset, real: Dataset, state: dict, action: dict) -> dict:
+def _dynamics(con, sim: Dataset, real: Dataset, m_s: two_datasets.Matching, m_a: two_datasets.Matching) -> dict:
     """A linear next-state model fitted on sim's training episodes, its error on held-out real
     episodes against its error on held-out sim episodes (each side standardised by its own spread)."""
-    if not state.get("shared") or not action.get("shared"):
+    if not m_s.pairs or not m_a.pairs:
         return {"ratio": None, "why": "the two share no state or no action dimension"}
     ts, tr = (two_datasets.sample_transitions(con, side, ds.info["n_frames"]) for side, ds in
               zip(SIDES, (sim, real), strict=True))
     if ts is None or tr is None:
         return {"ratio": None, "why": "a side has no state"}
-    m_s, m_a = (two_datasets.match(sim.info, real.info, role, strict_names=True) for role in ("state", "action"))
     train_s, train_r = ts["episode_index"] % HELD_OUT != 0, tr["episode_index"] % HELD_OUT != 0
     if train_s.sum() < 10 or (~train_s).sum() < 2 or (~train_r).sum() < 2 or train_r.sum() < 2:
         return {"ratio": None, "why": "too few transitions to hold episodes out"}
@@ -138,20 +137,6 @@ def _dynamics_score(cross: float | None) -> float | None:
     return 1 / (1 + math.log(max(cross, 1.0)))
 
 
-def _metric_means(ds: Dataset) -> dict:
-    rows = run_sql(ds.con, "SELECT metric, mean, ci_low, ci_high FROM dataset_metrics").to_pylist()
-    return {r["metric"]: r for r in rows}
-
-
-def _median_length(ds: Dataset) -> float:
-    return float(ds.con.execute("SELECT median(n_frames) FROM episodes").fetchall()[0][0] or 0)
-
-
-def _rate(ds: Dataset) -> float | None:
-    low, high = ds.con.execute("SELECT min(fps), max(fps) FROM episodes").fetchall()[0]
-    return None if low is None else (low + high) / 2
-
-
 def _ratio_score(a, b) -> float | None:
     if not a or not b:
         return None
@@ -165,22 +150,23 @@ def compare(sim: Dataset, real: Dataset) -> dict:
         action_rows, action_match = _dimension_rows(con, sim, real, "action")
         state_rows, state_match = _dimension_rows(con, sim, real, "state")
         if not action_rows and not state_rows:
-            unmatched = f"action: {action_match['unmatched']}, state: {state_match['unmatched']}"
+            unmatched = f"action: {action_match.as_dict()['unmatched']}, state: {state_match.as_dict()['unmatched']}"
             raise BadInput(sim.info["source"], f"shares no action or state dimension with {real.info['source']} "
                                                f"({unmatched})")
         joint = _joint(con, sim, real, action_rows)
         dynamics = _dynamics(con, sim, real, state_match, action_match)
     finally:
         con.close()
-    ms, mr = _metric_means(sim), _metric_means(real)
+    action_match, state_match = action_match.as_dict(), state_match.as_dict()
+    ms, mr = two_datasets.metric_means(sim), two_datasets.metric_means(real)
     smooth = {}
     for metric, scale in SMOOTHNESS_SCALE.items():
         a, b = (ms.get(metric) or {}).get("mean"), (mr.get(metric) or {}).get("mean")
         if a is not None and b is not None:
             smooth[metric] = {"sim": ms[metric], "real": mr[metric], "gap": a - b,
                               "score": math.exp(-abs(a - b) / scale)}
-    rate_s, rate_r = _rate(sim), _rate(real)
-    len_s, len_r = _median_length(sim), _median_length(real)
+    rate_s, rate_r = two_datasets.rate(sim), two_datasets.rate(real)
+    len_s, len_r = two_datasets.median_length(sim), two_datasets.median_length(real)
     scores = {
         "action_distribution": 1 - float(np.mean([r["ks"] for r in action_rows])) if action_rows else None,
         "state_distribution": 1 - float(np.mean([r["ks"] for r in state_rows])) if state_rows else None,

@@ -14,7 +14,6 @@ sentence, and the action type where it can be told.
 from calibra.dataset import Dataset
 from calibra.exit_codes import ExitCode
 from calibra.reports import two_datasets
-from calibra.reports.query import run_sql
 
 SIDES = ("source", "target")
 ORDER = ("DIRECT", "ADAPT", "DIFFICULT", "INCOMPATIBLE")
@@ -83,7 +82,7 @@ def _overlap(con, m: two_datasets.Matching) -> dict:
 def action_type(con, side: str, info: dict) -> str:
     """absolute joint, absolute EEF or delta where it can be told, else unknown: deltas sit near zero
     (mean under half a standard deviation on most dimensions) and change sign often."""
-    names = " ".join(two_datasets._names(info, "action") or []).lower()
+    names = " ".join(two_datasets.dimension_names(info, "action") or []).lower()
     summary = two_datasets.summaries(con, side, "action")
     if not summary:
         return "unknown"
@@ -94,8 +93,7 @@ def action_type(con, side: str, info: dict) -> str:
 
 
 def _ldlj(ds: Dataset):
-    rows = run_sql(ds.con, "SELECT mean FROM dataset_metrics WHERE metric = 'ldlj'").to_pylist()
-    return rows[0]["mean"] if rows else None
+    return (two_datasets.metric_means(ds).get("ldlj") or {}).get("mean")
 
 
 def compare(source: Dataset, target: Dataset) -> dict:
@@ -108,18 +106,12 @@ def compare(source: Dataset, target: Dataset) -> dict:
     finally:
         con.close()
 
-    def rate(ds):
-        low, high = ds.con.execute("SELECT min(fps), max(fps) FROM episodes").fetchall()[0]
-        return None if low is None else (low + high) / 2
-
-    def length(ds):
-        return ds.con.execute("SELECT median(n_frames) FROM episodes").fetchall()[0][0]
-
     dims = {
         "action_dimensionality": _dimensionality(source.info, target.info, m),
-        "control_frequency": _ratio("control_frequency", rate(source), rate(target), "Hz"),
+        "control_frequency": _ratio("control_frequency", two_datasets.rate(source), two_datasets.rate(target), "Hz"),
         "trajectory_smoothness": _smoothness(_ldlj(source), _ldlj(target)),
-        "episode_length": _ratio("episode_length", length(source), length(target), "frames"),
+        "episode_length": _ratio("episode_length", two_datasets.median_length(source),
+                                 two_datasets.median_length(target), "frames"),
         "action_range_overlap": overlap,
     }
     if "unknown" not in types.values() and types["source"] != types["target"]:

@@ -13,6 +13,7 @@ from calibra.dataset import Dataset
 from calibra.engine import catalog, kernels
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.reports.audit import episode_rates
 from calibra.reports.query import run_sql
 
 PROBS = [i / 100 for i in range(101)]  # the quantile grid W1 and KS are read from (exact quantile_disc)
@@ -30,7 +31,8 @@ def connect(a: Dataset, b: Dataset, names: tuple[str, str]) -> duckdb.DuckDBPyCo
     return con
 
 
-def _names(info: dict, role: str) -> list[str] | None:
+def dimension_names(info: dict, role: str) -> list[str] | None:
+    """A role's dimension names where the source gives one per dimension."""
     key = info.get("action_key" if role == "action" else "state_key")
     feature = next((f for f in info.get("features") or [] if f["name"] == key), None)
     names = (feature or {}).get("names")
@@ -59,7 +61,7 @@ def match(info_a: dict, info_b: dict, role: str, strict_names: bool = False) -> 
     two sides that both name their dimensions, share no name and differ in width share nothing
     (of the same width, the names are taken for two spellings of one layout: by position)."""
     width_a, width_b = int(info_a.get(f"{role}_dim") or 0), int(info_b.get(f"{role}_dim") or 0)
-    names_a, names_b = _names(info_a, role), _names(info_b, role)
+    names_a, names_b = dimension_names(info_a, role), dimension_names(info_b, role)
     label_a = names_a or [f"{role}[{i}]" for i in range(width_a)]
     label_b = names_b or [f"{role}[{i}]" for i in range(width_b)]
     if names_a and names_b and set(names_a) & set(names_b):
@@ -119,6 +121,22 @@ def sample_transitions(con, side: str, n_frames: int) -> dict[str, np.ndarray] |
             return None
         out[role], rows = x, rows & ok
     return {k: v[rows] for k, v in out.items()}
+
+
+def rate(ds: Dataset) -> float | None:
+    """The dataset's control rate: the middle of its episodes' rates (they agree, or a finding says not)."""
+    r = episode_rates(ds.con)
+    return None if r["min"] is None else (r["min"] + r["max"]) / 2
+
+
+def median_length(ds: Dataset) -> float:
+    return float(ds.con.execute("SELECT median(n_frames) FROM episodes").fetchall()[0][0] or 0)
+
+
+def metric_means(ds: Dataset) -> dict[str, dict]:
+    """metric -> its dataset mean and 95% interval (dataset_metrics)."""
+    rows = run_sql(ds.con, "SELECT metric, mean, ci_low, ci_high FROM dataset_metrics").to_pylist()
+    return {r["metric"]: r for r in rows}
 
 
 RATE_FINDINGS = ("fps_unknown", "fps_estimated", "fps_differs")  # what landing says where it had to guess
