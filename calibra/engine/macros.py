@@ -77,8 +77,9 @@ def _digest(*parts: str) -> str:
     return h.hexdigest()[:16]
 
 
-def parse(path: Path) -> Macro:
-    text = path.read_text()
+def split_header(text: str) -> tuple[dict[str, str], str]:
+    """A SQL file's leading ``-- key: value`` lines (blank and other comment lines may sit among
+    them) and the rest, its body. SQL macros and the SQL checks of a project share this layout."""
     header: dict[str, str] = {}
     body_lines = []
     in_header = True
@@ -89,6 +90,11 @@ def parse(path: Path) -> Macro:
         else:
             in_header = in_header and (not line.strip() or line.startswith("--"))
             body_lines.append(line)
+    return header, "\n".join(body_lines).strip()
+
+
+def parse(path: Path) -> Macro:
+    header, body = split_header(path.read_text())
     missing = [k for k in REQUIRED if k not in header]
     if missing:
         raise CalibraError(f"{path}: macro header lacks {', '.join(missing)}")
@@ -96,7 +102,6 @@ def parse(path: Path) -> Macro:
     if not needs:
         raise CalibraError(f"{path}: 'needs' must read view(column, ...), not '{header['needs']}'")
     _check_placement(path, header["analyzer"], header.get("table", "episode_metrics"))
-    body = "\n".join(body_lines).strip()
     return Macro(
         name=header["name"], version=int(header["version"]), analyzer=header["analyzer"],
         unit=header["unit"], better=header["better"], view=needs.group("view"),

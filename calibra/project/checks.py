@@ -9,6 +9,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from calibra.engine.macros import split_header
 from calibra.errors import BadInput
 
 OPERATORS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge, "==": operator.eq,
@@ -202,9 +203,6 @@ class SqlCheck:
         return not self.datasets or dataset in self.datasets
 
 
-HEADER = re.compile(r"^--\s*(?P<key>[a-z_]+)\s*:\s*(?P<value>.*?)\s*$")
-
-
 def sql_checks(folder: Path) -> list[SqlCheck]:
     """Every ``*.sql`` in ``folder`` (none where it is absent), header lines `-- name:`,
     `-- severity: warn|error`, `-- description:` and `-- datasets: a, b` (default: all) first."""
@@ -212,17 +210,11 @@ def sql_checks(folder: Path) -> list[SqlCheck]:
         return []
     found = []
     for path in sorted(folder.glob("*.sql")):
-        text = path.read_text(encoding="utf-8")
-        header = {}
-        for line in text.splitlines():
-            m = HEADER.match(line)
-            if not m:
-                break
-            header[m.group("key")] = m.group("value")
+        header, body = split_header(path.read_text(encoding="utf-8"))
         severity = header.get("severity", "error")
         if severity not in ("warn", "error"):
             raise BadInput(path, f"severity: '{severity}' is not warn or error")
-        body = "\n".join(line for line in text.splitlines() if not HEADER.match(line)).strip().rstrip(";")
+        body = body.rstrip(";")
         if not body:
             raise BadInput(path, "holds no query")
         only = tuple(d.strip() for d in header.get("datasets", "").split(",") if d.strip())

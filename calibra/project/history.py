@@ -11,7 +11,6 @@ from pathlib import Path
 
 import duckdb
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from calibra import sqlfiles
 from calibra.engine import workspace as ws
@@ -65,9 +64,7 @@ def record(home: Path, run_id: str, rows: dict[str, list[dict]]) -> Path:
     tmp = ws.temp_folder(final.parent.parent, f".run-{run_id}.")
     try:
         for name in TABLES:
-            table = pa.Table.from_pylist(rows.get(name, []), schema=SCHEMAS[name])
-            pq.write_table(table, tmp / f"{name}.parquet")
-            os.chmod(tmp / f"{name}.parquet", ws.file_mode())
+            ws.write_parquet(tmp / f"{name}.parquet", pa.Table.from_pylist(rows.get(name, []), schema=SCHEMAS[name]))
         os.replace(tmp, final)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
