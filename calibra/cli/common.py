@@ -173,8 +173,9 @@ def progress(enabled: bool = True):
 
 
 @contextmanager
-def opened(source: str, src: SourceArgs, quiet: bool = False, **options):
-    """Open a dataset for a command, with the progress display, and close it afterwards."""
+def opened(source: str, src: SourceArgs, quiet: bool = False, side: str | None = None, **options):
+    """Open a dataset for a command, with the progress display, and close it afterwards.
+    ``side`` names it where a command opens two (sim2real's sim, say) and has --<side>-option."""
     from calibra.dataset import open_dataset
 
     with progress(not quiet) as step:
@@ -182,7 +183,8 @@ def opened(source: str, src: SourceArgs, quiet: bool = False, **options):
                           source_options=src.options, **options)
     remembered = ds._cat.remembered
     if remembered:
-        err.print(f"[dim]note: read as it was landed ({describe_options(remembered)}); pass options to "
+        who, flag = (f"{side} read", f"--{side}-option") if side else ("read", "options")
+        err.print(f"[dim]note: {who} as it was landed ({describe_options(remembered)}); pass {flag} to "
                   "change that[/]", highlight=False, soft_wrap=True)
     try:
         yield ds

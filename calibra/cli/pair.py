@@ -1,7 +1,7 @@
 """What the two-dataset commands (sim2real, transfer) share: each side's reading options, given
 as --<side>-option KEY=VALUE, checked before any work, and the two datasets opened."""
 
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 
 import typer
 
@@ -37,26 +37,15 @@ def opened_pair(first: str, second: str, options_first: dict, options_second: di
                 sides: tuple[str, str]):
     """Both datasets, opened (landed and materialised), closed afterwards. A side's bad input
     names the side and its own option flag."""
-    from calibra.dataset import open_dataset
-
     check_pair(first, second, options_first, options_second)
-    opened = []
-    try:
+    with ExitStack() as stack:
+        opened = []
         for source, options, side in ((first, options_first, sides[0]), (second, options_second, sides[1])):
             keys = {k: options.pop(k) for k in ("action_key", "state_key") if k in options}
+            src = common.SourceArgs(workspace, keys.get("action_key"), keys.get("state_key"), options)
             try:
-                with common.progress(not quiet) as step:
-                    ds = open_dataset(source, workspace, keys.get("action_key"), keys.get("state_key"),
-                                      on_step=step, source_options=options)
+                opened.append(stack.enter_context(common.opened(source, src, quiet, side=side)))
             except BadInput as exc:
                 raise BadInput(exc.path, f"({side}) " + exc.problem.replace("--format", f"--{side}-option format=…")
                                .replace("pass --fps", f"pass --{side}-option fps=HZ")) from None
-            opened.append(ds)
-            if ds._cat.remembered:
-                common.err.print(f"[dim]note: {side} read as it was landed "
-                                 f"({common.describe_options(ds._cat.remembered)}); pass --{side}-option to change "
-                                 "that[/]", highlight=False, soft_wrap=True)
         yield opened
-    finally:
-        for ds in opened:
-            ds.close()

@@ -13,13 +13,14 @@ from calibra.engine import workspace as ws
 from calibra.errors import BadInput, CalibraError, QueryError
 from calibra.project import checks, history
 from calibra.project.checks import Facts, Result
-from calibra.project.config import DatasetSpec, Project
+from calibra.project.config import DATASET_OPTIONS, DatasetSpec, Project
 from calibra.reports import references
 from calibra.reports.query import run_sql, run_user_sql
 
 FAIL_ON = ("warn", "error")
-SOURCE_OPTIONS = ("format", "fps", "obs_key_pos", "obs_key_quat", "state_topic", "action_topic", "split_gap_s",
-                  "split_topic")
+# The project's dataset options that say how to read the source (the rest pick columns or metric settings).
+SOURCE_OPTIONS = tuple(k for k in DATASET_OPTIONS if k not in ("action_key", "state_key", "gripper_dims",
+                                                                "sigma_limit"))
 
 
 def _now() -> datetime:
