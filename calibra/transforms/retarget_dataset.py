@@ -37,31 +37,37 @@ def quat_order(ds: Dataset, asked: str | None) -> str:
 
 
 def _episodes(ds: Dataset, role: str):
-    """(episode, timestamps, poses (T, >=7), actions) per episode, read in one ordered pass."""
-    table = ds.con.sql(f"SELECT episode_index, timestamp, {role} AS pose, action FROM steps "
+    """Each episode's frames, read in one ordered pass: episode, timestamps, poses (T, >=7), actions,
+    states and whether every pose and action is there."""
+    table = ds.con.sql(f"SELECT episode_index, timestamp, {role} AS pose, action, state FROM steps "
                        "ORDER BY episode_index, frame_index").to_arrow_table()
     ep = table["episode_index"].to_numpy()
     t = table["timestamp"].to_numpy().astype(np.float64)
     pose, pose_ok, _ = kernels.list_rows(table["pose"].combine_chunks(), None)
     action, action_ok, _ = kernels.list_rows(table["action"].combine_chunks(), None)
+    state, _, _ = kernels.list_rows(table["state"].combine_chunks(), None)
     if pose is None:
         raise BadInput(ds.info["source"], f"has no {role} to read poses from")
     starts = np.flatnonzero(np.r_[True, ep[1:] != ep[:-1]]) if ep.size else np.zeros(0, dtype=int)
     for a, b in zip(starts, np.r_[starts[1:], ep.size], strict=True):
-        yield int(ep[a]), t[a:b], pose[a:b].astype(np.float64), (pose_ok[a:b] & action_ok[a:b]).all(), \
-            action[a:b].astype(np.float64) if action is not None else None
+        yield {"episode": int(ep[a]), "t": t[a:b], "pose": pose[a:b].astype(np.float64),
+               "ok": bool((pose_ok[a:b] & action_ok[a:b]).all()),
+               "action": action[a:b].astype(np.float64) if action is not None else None,
+               "state": state[a:b] if state is not None else np.zeros((b - a, 0))}
 
 
 def convert(ds: Dataset, role: str, order: str, carried: list[int], pad: bool) -> tuple[dict, dict, list]:
-    """episode -> (actions (T-1 or T, 6+g), the frames kept), the drift per episode, and the skipped."""
+    """episode -> its new actions (T-1 or T, 6+g) with the timestamps and states of the frames kept,
+    the drift per episode, and the episodes skipped."""
     width = int(ds.info.get(f"{role}_dim") or 0)
     if width < 7:
         raise BadInput(ds.info["source"], f"its {role} has {width} values: a pose needs 7 (x, y, z and a "
                                           "quaternion); name the pose keys with --obs-key-pos / --obs-key-quat")
     converted, drifts, skipped = {}, {}, []
-    for ep, t, pose, ok, action in _episodes(ds, role):
-        if len(t) < 2 or not ok or not np.isfinite(pose[:, :7]).all():
-            skipped.append({"episode_index": ep, "why": "fewer than 2 frames" if len(t) < 2 else "missing values"})
+    for e in _episodes(ds, role):
+        ep, pose, action = e["episode"], e["pose"], e["action"]
+        if len(pose) < 2 or not e["ok"] or not np.isfinite(pose[:, :7]).all():
+            skipped.append({"episode_index": ep, "why": "fewer than 2 frames" if len(pose) < 2 else "missing values"})
             continue
         quat = pose[:, 3:7]
         if np.abs(np.linalg.norm(quat, axis=1) - 1).max() > UNIT_QUATERNION:
@@ -74,22 +80,16 @@ def convert(ds: Dataset, role: str, order: str, carried: list[int], pad: bool) -
         rows = np.hstack([deltas, grip])
         if pad:
             rows = np.vstack([rows, np.hstack([np.zeros(6), action[-1, carried] if carried else []])])
-        converted[ep] = (rows, len(rows))
+        n = len(rows)
+        converted[ep] = {"actions": rows, "timestamps": e["t"][:n], "states": e["state"][:n]}
     return converted, drifts, skipped
 
 
-def _write_npz(ds: Dataset, converted: dict, out: Path) -> None:
+def _write_npz(converted: dict, out: Path) -> None:
     tmp = ws.temp_folder(out.parent, f".{out.name}.")
     try:
-        table = ds.con.sql("SELECT episode_index, timestamp, state FROM steps ORDER BY episode_index, frame_index") \
-            .to_arrow_table()
-        ep = table["episode_index"].to_numpy()
-        state, _, _ = kernels.list_rows(table["state"].combine_chunks(), None)
-        t = table["timestamp"].to_numpy()
-        for e, (rows, n) in converted.items():
-            mine = np.flatnonzero(ep == e)[:n]
-            np.savez(tmp / f"episode_{e:06d}.npz", actions=rows, timestamps=t[mine],
-                     states=state[mine] if state is not None else np.zeros((n, 0)))
+        for e, arrays in converted.items():
+            np.savez(tmp / f"episode_{e:06d}.npz", **arrays)
         os.replace(tmp, out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -97,7 +97,8 @@ def _write_npz(ds: Dataset, converted: dict, out: Path) -> None:
 
 def _write_lerobot(ds: Dataset, converted: dict, out: Path, names: list[str]) -> dict:
     def transform(ep: int, table: pa.Table) -> pa.Table:
-        rows, n = converted[ep]
+        rows = converted[ep]["actions"]
+        n = len(rows)
         table = table.slice(0, n)
         action = pa.FixedSizeListArray.from_arrays(pa.array(rows.astype(np.float32).ravel()), rows.shape[1])
         table = table.set_column(table.column_names.index("action"), "action", action)
@@ -135,7 +136,7 @@ def retarget(ds: Dataset, out, role: str = "action", order: str | None = None, p
     out.parent.mkdir(parents=True, exist_ok=True)
     written = _write_lerobot(ds, converted, out, names) if fmt == "lerobot" else None
     if fmt == "npz":
-        _write_npz(ds, converted, out)
+        _write_npz(converted, out)
     manifest = {
         "source": ds.info["source"], "poses_from": role, "quat_order": order, "euler": "intrinsic XYZ, radians",
         "action_names": names, "padded": pad, "format": fmt,
@@ -144,7 +145,7 @@ def retarget(ds: Dataset, out, role: str = "action", order: str | None = None, p
         "units": "positions in the source's units (metres for Isaac Lab and robomimic), angles in radians",
         "round_trip_drift": {"max_position": max(p for p, _ in drifts.values()),
                              "max_rotation_rad": max(r for _, r in drifts.values())},
-        "per_episode": {str(e): {"frames": converted[e][1], "drift_position": p, "drift_rotation_rad": r}
+        "per_episode": {str(e): {"frames": len(converted[e]["actions"]), "drift_position": p, "drift_rotation_rad": r}
                         for e, (p, r) in drifts.items()},
     }
     ws.write_json(out / MANIFEST, manifest)
