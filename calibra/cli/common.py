@@ -14,6 +14,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+from rich.table import Table
 
 from calibra.errors import CalibraError
 from calibra.exit_codes import ExitCode
@@ -98,7 +99,7 @@ def dataset_options(format_flag: str = "--format"):
     return decorate
 
 
-def parse_dims(text: str | None) -> list[int] | None:
+def parse_dims(text: str | None, flag: str = "--gripper-dims") -> list[int] | None:
     """'6,13' -> [6, 13]; a bad list is the user's flag, not calibra's failure."""
     if text is None:
         return None
@@ -106,7 +107,7 @@ def parse_dims(text: str | None) -> list[int] | None:
         return [int(part) for part in text.split(",") if part.strip()]
     except ValueError:
         raise typer.BadParameter(f"'{text}' is not a comma-separated list of integers",
-                                 param_hint="--gripper-dims") from None
+                                 param_hint=flag) from None
 
 
 def debug_enabled() -> bool:
@@ -233,3 +234,13 @@ def print_line(text: str) -> None:
 
 def print_json(data) -> None:
     sys.stdout.write(to_json(data) + "\n")
+
+
+def print_table(columns: list[str], rows: list[list], title: str | None = None) -> None:
+    """Rows as a plain table on stdout (a transform's before / after, say)."""
+    t = Table(box=None, pad_edge=False, title=title, title_justify="left")
+    for c in columns:
+        t.add_column(c)
+    for row in rows:
+        t.add_row(*(str(v) for v in row))
+    out.print(t)

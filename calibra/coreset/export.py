@@ -64,9 +64,16 @@ def _values(column: pa.ChunkedArray) -> np.ndarray:
     return a.to_numpy(zero_copy_only=False).astype(np.float64).reshape(-1, 1)
 
 
-def _stats(values: np.ndarray) -> dict:
-    return {"min": values.min(axis=0).tolist(), "max": values.max(axis=0).tolist(),
-            "mean": values.mean(axis=0).tolist(), "std": values.std(axis=0).tolist(), "count": [int(len(values))]}
+# LeRobot v3.0 keeps these quantiles beside min / max / mean / std (quantile normalisation reads them).
+QUANTILES = {"q01": 0.01, "q10": 0.10, "q50": 0.50, "q90": 0.90, "q99": 0.99}
+
+
+def _stats(values: np.ndarray, quantiles: bool) -> dict:
+    out = {"min": values.min(axis=0).tolist(), "max": values.max(axis=0).tolist(),
+           "mean": values.mean(axis=0).tolist(), "std": values.std(axis=0).tolist(), "count": [int(len(values))]}
+    if quantiles:
+        out.update({name: np.quantile(values, q, axis=0).tolist() for name, q in QUANTILES.items()})
+    return out
 
 
 def _merge(per_episode: list[dict]) -> dict:
@@ -77,9 +84,15 @@ def _merge(per_episode: list[dict]) -> dict:
     total = counts.sum()
     mean = (counts[:, None] * means).sum(axis=0) / total
     var = (counts[:, None] * (stds ** 2 + (means - mean) ** 2)).sum(axis=0) / total
-    return {"min": np.min([s["min"] for s in per_episode], axis=0).tolist(),
-            "max": np.max([s["max"] for s in per_episode], axis=0).tolist(),
-            "mean": mean.tolist(), "std": np.sqrt(var).tolist(), "count": [int(total)]}
+    out = {"min": np.min([s["min"] for s in per_episode], axis=0).tolist(),
+           "max": np.max([s["max"] for s in per_episode], axis=0).tolist(),
+           "mean": mean.tolist(), "std": np.sqrt(var).tolist(), "count": [int(total)]}
+    # Quantiles do not pool exactly: the frame-weighted mean of the episodes', as LeRobot aggregates them.
+    for name in QUANTILES:
+        if name in per_episode[0]:
+            out[name] = (counts[:, None] * np.array([s[name] for s in per_episode])).sum(axis=0) / total
+            out[name] = out[name].tolist()
+    return out
 
 
 def _source_frames(root: Path, info_rows: list[dict], kept: list[int]):
@@ -174,7 +187,7 @@ def _tasks(root: Path, version: str) -> list[tuple[int, str]]:
     return sorted(out)
 
 
-def _v30_video_ranges(root: Path) -> dict[int, dict]:
+def video_ranges(root: Path) -> dict[int, dict]:
     """episode_index -> its videos/<key>/... columns in the source's meta/episodes (v3.0)."""
     out = {}
     for p in sorted((root / layout.EPISODES_DIR).rglob("*.parquet")):
@@ -218,7 +231,7 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
         merged = {**(source_info.get("features") or {}), **features}
         source_info = {**source_info, "features": {k: v for k, v in merged.items() if v is not None}}
     video_keys = [k for k, f in (source_info.get("features") or {}).items() if f.get("dtype") == "video"]
-    ranges = _v30_video_ranges(root) if lerobot and source_version == "v3.0" else {}
+    ranges = video_ranges(root) if lerobot and source_version == "v3.0" else {}
     has_videos = bool(video_keys) and (root / "videos").is_dir() and any((root / "videos").rglob("*.mp4"))
     if source_version == "v3.0" and version == "v2.1" and has_videos:
         raise BadInput(root, "holds v3.0 videos (shared files, episodes as time ranges): a v2.1 export would "
@@ -250,7 +263,7 @@ def _write(root, tmp, source_info, version, source_version, frames, task_of, vid
     for new, (old, table) in enumerate(frames):
         table = _reindex(table, new, start)
         numeric = numeric or _numeric_features(source_info, table)
-        ep_stats = {name: _stats(_values(table[name])) for name in numeric}
+        ep_stats = {name: _stats(_values(table[name]), version == "v3.0") for name in numeric}
         stats.append(ep_stats)
         length = table.num_rows
         row = {"episode_index": new, "tasks": [task_of.get(old) or NO_TASK], "length": length,

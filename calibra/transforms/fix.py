@@ -1,0 +1,189 @@
+"""calibra fix: a LeRobot dataset whose meta/ says what its data holds.
+
+The repair is an export of every episode that stays (calibra.coreset.export): info.json totals
+and splits, per-episode lengths and index ranges, the global index, stats and tasks are all
+rewritten from the frames. On top of that, fix drops the episodes asked for (by index, or those
+carrying a flag of a given severity) and the video features whose files are not there, then
+audits the output and counts, check by check, the findings before and after.
+"""
+
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from calibra.adapters import lerobot_layout as layout
+from calibra.coreset.export import check_destination, video_ranges
+from calibra.dataset import Dataset
+from calibra.engine import workspace as ws
+from calibra.errors import BadInput
+
+MANIFEST = "fix_manifest.json"
+# The findings a fix is meant to remove, and what it does about each.
+REPAIRS = {
+    "metadata": "info.json totals, splits, features and episode records rewritten from the data",
+    "missing_episodes": "episodes declared without data are no longer declared",
+    "episode_length": "each episode's declared length is its frame count",
+    "index_continuity": "the global index runs 0..N-1 across episodes without gaps or overlaps",
+    "stats_json": "meta/stats.json and the per-episode stats recomputed from the data",
+    "missing_videos": "video features most episodes lack dropped, the episodes lacking the others dropped",
+    "file_name": "frames written to files LeRobot's layout names",
+    "stray_file": "files that are not this dataset's frames left out",
+    "unreadable_file": "unreadable files left out (their episodes were already missing)",
+}
+SEVERITIES = {"critical": ("critical",), "warning": ("critical", "warning")}
+
+
+def _video_path(info: dict, key: str, version: str, episode: int, ranges: dict) -> str:
+    chunks = info.get("chunks_size") or 1000
+    r = ranges.get(episode) or {}
+    default = (layout.V30_VIDEO_PATH if version == "v3.0" else layout.V21_VIDEO_PATH)
+    # Every key either layout's template may name: some v2.1 datasets carry v3.0-style keys.
+    return (info.get("video_path") or default).format(
+        video_key=key, episode_chunk=episode // chunks, episode_index=episode,
+        chunk_index=r.get(f"videos/{key}/chunk_index", episode // chunks) or 0,
+        file_index=r.get(f"videos/{key}/file_index") or 0)
+
+
+def missing_videos(root: Path, info: dict, version: str, episodes: list[int], ranges: dict) -> dict[str, list[int]]:
+    """video key -> the episodes whose video file is not there."""
+    keys = [k for k, f in (info.get("features") or {}).items() if f.get("dtype") == "video"]
+    return {k: [e for e in episodes if not (root / _video_path(info, k, version, e, ranges)).is_file()]
+            for k in keys}
+
+
+def undeclared_features(ds: Dataset, info: dict) -> dict[str, dict]:
+    """Columns the data holds that info.json does not declare, as the features that declare them."""
+    names = [c for c in ds.info["steps"]["extra_columns"] if c not in (info.get("features") or {})]
+    if not names:
+        return {}
+    schema = pq.read_schema(ds.info["steps"]["files"][0])
+    out = {}
+    for name in names:
+        t = schema.field(name).type if name in schema.names else None
+        if t is None:
+            continue
+        width = [t.list_size] if pa.types.is_fixed_size_list(t) else [1]
+        base = t.value_type if pa.types.is_list(t) or pa.types.is_fixed_size_list(t) else t
+        out[name] = {"dtype": "bool" if pa.types.is_boolean(base) else str(base), "shape": width, "names": None}
+    return out
+
+
+def _flagged(ds: Dataset, severity: str) -> dict[int, list[str]]:
+    rows = ds.sql("SELECT episode_index, list(DISTINCT metric ORDER BY metric) AS metrics FROM flags "
+                  "WHERE scope = 'episode' AND episode_index IS NOT NULL AND list_contains($s, severity) "
+                  "GROUP BY episode_index", params={"s": list(SEVERITIES[severity])}).to_dicts()
+    return {int(r["episode_index"]): r["metrics"] for r in rows}
+
+
+def _counts(report: dict) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for f in report["findings"]:
+        if f["check"] in REPAIRS:
+            out[f["check"]] = out.get(f["check"], 0) + 1
+    return out
+
+
+def plan(ds: Dataset, drop_episodes: list[int] | None, drop_flagged: str | None,
+         keep_missing_videos: bool) -> dict:
+    """Which episodes stay, which go and why, and which video features are dropped."""
+    if ds.info["format"] != "lerobot":
+        raise BadInput(ds.info["source"], f"is {ds.info['format']}, not LeRobot: fix repairs LeRobot metadata "
+                                          "(calibra prune --keep 1 --export DIR writes any source as LeRobot v3.0)")
+    if drop_flagged is not None and drop_flagged not in SEVERITIES:
+        raise BadInput(drop_flagged, f"--drop-flagged is one of {', '.join(SEVERITIES)}")
+    episodes = sorted(int(r["episode_index"]) for r in ds.sql("SELECT episode_index FROM episodes").to_dicts())
+    unknown = sorted(set(drop_episodes or []) - set(episodes))
+    if unknown:
+        raise BadInput(ds.info["source"], f"--drop-episodes {unknown[0]}: no such episode (the data holds "
+                                          f"{len(episodes)}: {episodes[0]}..{episodes[-1]})")
+    dropped = {e: ["asked (--drop-episodes)"] for e in drop_episodes or []}
+    if drop_flagged:
+        for e, metrics in _flagged(ds, drop_flagged).items():
+            dropped.setdefault(e, []).append(f"{drop_flagged} flag: {', '.join(metrics)}")
+    root = Path(ds.info["root"])
+    info = json.loads((root / layout.INFO_PATH).read_text())
+    version = "v3.0" if ds.info["format_version"] == "v3.0" else "v2.1"
+    ranges = video_ranges(root) if version == "v3.0" else {}
+    kept = [e for e in episodes if e not in dropped]
+    absent = {} if keep_missing_videos else missing_videos(root, info, version, kept, ranges)
+    # A feature most episodes lack goes; where most have it, the episodes without it go instead.
+    features_dropped = sorted(k for k, missing in absent.items() if 2 * len(missing) > len(kept))
+    for key, missing in absent.items():
+        if key not in features_dropped:
+            for e in missing:
+                dropped.setdefault(e, []).append(f"no {key} video file")
+    kept = [e for e in kept if e not in dropped]
+    if not kept:
+        raise BadInput(ds.info["source"], f"fix would drop all {len(episodes)} episodes "
+                                          f"({next(iter(dropped.values()))[0]}, ...): drop fewer")
+    return {"version": version, "kept": kept, "dropped": dict(sorted(dropped.items())),
+            "features_dropped": features_dropped, "features_declared": undeclared_features(ds, info), "info": info}
+
+
+def _swap_in(root: Path, fixed: Path, backup: Path) -> None:
+    """The source folder becomes ``backup`` and the fixed copy takes its name: two renames."""
+    os.replace(root, backup)
+    try:
+        os.replace(fixed, root)
+    except OSError:
+        os.replace(backup, root)
+        raise
+
+
+def fix(ds: Dataset, out=None, drop_episodes: list[int] | None = None, drop_flagged: str | None = None,
+        in_place: bool = False, backup=None, keep_missing_videos: bool = False) -> dict:
+    """Write the repaired dataset to ``out`` (or over the source with ``in_place``, the original kept
+    whole in ``backup``), audit it, and return what changed (what `calibra fix --json` prints)."""
+    import calibra
+
+    root = Path(ds.info["root"])
+    if in_place == (out is not None):
+        raise BadInput(root, "fix writes either a new dataset (--out DIR) or over the source (--in-place), one of them")
+    if in_place:
+        stamp = time.strftime("%Y%m%dT%H%M%S")
+        backup = Path(backup) if backup else root.with_name(f"{root.name}.calibra-backup-{stamp}")
+        if backup.exists():
+            raise BadInput(backup, "exists: choose another --backup")
+        target = root.with_name(f".{root.name}.calibra-fix-{os.getpid()}")
+    else:
+        check_destination(out, None)
+        target = Path(out)
+    steps = plan(ds, drop_episodes, drop_flagged, keep_missing_videos)
+    before = ds.audit()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        written = ds.export(steps["kept"], target, steps["version"],
+                            features={**steps["features_declared"], **{k: None for k in steps["features_dropped"]}})
+        if in_place:
+            _swap_in(root, target, backup)
+    finally:
+        if in_place and target.exists():
+            shutil.rmtree(target, ignore_errors=True)
+    fixed = root if in_place else target
+    with calibra.open(fixed, workspace=ds._workspace_root) as new:
+        after = new.audit()
+    counts_before, counts_after = _counts(before), _counts(after)
+    declared = steps["info"]
+    new_info = json.loads((fixed / layout.INFO_PATH).read_text())
+    manifest = {
+        "source": ds.info["source"], "path": str(fixed), "backup": str(backup) if in_place else None,
+        "codebase_version": written["codebase_version"],
+        "info_json": {k: {"before": declared.get(k), "after": new_info.get(k)}
+                      for k in ("total_episodes", "total_frames", "total_tasks", "splits")
+                      if declared.get(k) != new_info.get(k)},
+        "episodes_kept": len(steps["kept"]),
+        "episodes_dropped": [{"episode_index": e, "why": "; ".join(why)} for e, why in steps["dropped"].items()],
+        "video_features_dropped": steps["features_dropped"],
+        "features_declared": sorted(steps["features_declared"]),
+        "episode_map": {str(k): v for k, v in written["episode_map"].items()},
+        "findings": [{"check": c, "before": counts_before.get(c, 0), "after": counts_after.get(c, 0),
+                      "repair": REPAIRS[c]} for c in REPAIRS if counts_before.get(c) or counts_after.get(c)],
+        "findings_after": [f for f in after["findings"] if f["check"] in REPAIRS],
+    }
+    ws.write_json(fixed / MANIFEST, manifest)
+    return manifest
