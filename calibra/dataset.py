@@ -140,12 +140,12 @@ class Dataset:
         return diagnose_regime(self._cat)
 
     def export(self, episodes: list[int], out, version: str | None = None, transform=None,
-               features: dict | None = None) -> dict:
+               features: dict | None = None, video_offsets: dict[int, float] | None = None) -> dict:
         """Write ``episodes`` as a LeRobot dataset in ``out`` (re-indexed, meta/ and stats rewritten);
-        ``transform`` and ``features``: see :func:`calibra.coreset.export.export_lerobot`."""
+        ``transform``, ``features`` and ``video_offsets``: see :func:`calibra.coreset.export.export_lerobot`."""
         from calibra.coreset.export import export_lerobot
 
-        return export_lerobot(self._cat, episodes, out, version, transform, features)
+        return export_lerobot(self._cat, episodes, out, version, transform, features, video_offsets)
 
     def distribution(self) -> list[dict]:
         """Every metric's mean, 95% interval and 10th / 50th / 90th percentile over the episodes."""

@@ -208,12 +208,13 @@ def check_destination(out, version: str | None) -> None:
 
 
 def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None = None, transform=None,
-                   features: dict | None = None) -> dict:
+                   features: dict | None = None, video_offsets: dict[int, float] | None = None) -> dict:
     """Write ``episodes`` of a LeRobot dataset as a new LeRobot dataset in ``out``; return a summary.
 
-    A transform (calibra retarget) passes ``transform(episode, table) -> table``, applied to each
-    episode's frames before they are written, and ``features``: info.json features it replaces
-    (a feature set to None is dropped, videos included)."""
+    A transform (calibra retarget, cure) passes ``transform(episode, table) -> table``, applied to
+    each episode's frames before they are written, and ``features``: info.json features it replaces
+    (a feature set to None is dropped, videos included). ``video_offsets``: seconds a transform cut
+    from the start of an episode (cure's trim), so a v3.0 export's video range starts that much later."""
     info_json = cat.info
     root = Path(info_json["root"])
     lerobot = info_json["format"] == "lerobot"
@@ -246,7 +247,8 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
         frames = ((ep, transform(ep, table)) for ep, table in frames)
     tasks = _tasks(root, source_version) if lerobot else [(i, t) for t, i in step_tasks.items()]
     try:
-        summary = _write(root, tmp, source_info, version, source_version, frames, task_of, video_keys, ranges, tasks)
+        summary = _write(root, tmp, source_info, version, source_version, frames, task_of, video_keys, ranges, tasks,
+                         video_offsets or {})
         if out.exists():
             out.rmdir()
         os.replace(tmp, out)
@@ -255,7 +257,8 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
     return {**summary, "path": str(out)}
 
 
-def _write(root, tmp, source_info, version, source_version, frames, task_of, video_keys, ranges, tasks) -> dict:
+def _write(root, tmp, source_info, version, source_version, frames, task_of, video_keys, ranges, tasks,
+           video_offsets) -> dict:
     (tmp / "meta").mkdir(parents=True)
     chunks = source_info.get("chunks_size") or CHUNKS_SIZE
     episode_rows, stats, all_tables, videos_linked, start = [], [], [], 0, 0
@@ -283,9 +286,14 @@ def _write(root, tmp, source_info, version, source_version, frames, task_of, vid
                         "dataset_to_index": start + length})
             for key in video_keys:
                 src_range = ranges.get(old)
+                offset = video_offsets.get(old)
                 if source_version == "v3.0" and src_range:
                     for part in ("chunk_index", "file_index", "from_timestamp", "to_timestamp"):
                         row[f"videos/{key}/{part}"] = src_range.get(f"videos/{key}/{part}")
+                    if offset is not None:
+                        start_s = (src_range.get(f"videos/{key}/from_timestamp") or 0.0) + offset
+                        row[f"videos/{key}/from_timestamp"] = start_s
+                        row[f"videos/{key}/to_timestamp"] = start_s + length / float(source_info["fps"])
                     c, f = src_range.get(f"videos/{key}/chunk_index"), src_range.get(f"videos/{key}/file_index")
                     src = root / V30_VIDEO.format(key=key, chunk=c or 0, file=f or 0)
                     dst = tmp / V30_VIDEO.format(key=key, chunk=c or 0, file=f or 0)
@@ -293,8 +301,8 @@ def _write(root, tmp, source_info, version, source_version, frames, task_of, vid
                     src = root / V21_VIDEO.format(chunk=old // chunks, key=key, episode=old)
                     dst = tmp / V30_VIDEO.format(key=key, chunk=new // chunks, file=new % chunks)
                     row.update({f"videos/{key}/chunk_index": new // chunks, f"videos/{key}/file_index": new % chunks,
-                                f"videos/{key}/from_timestamp": 0.0,
-                                f"videos/{key}/to_timestamp": length / float(source_info["fps"])})
+                                f"videos/{key}/from_timestamp": offset or 0.0,
+                                f"videos/{key}/to_timestamp": (offset or 0.0) + length / float(source_info["fps"])})
                 if src.exists() and not dst.exists():
                     _link(src, dst)
                     videos_linked += 1

@@ -12,9 +12,9 @@ import numpy as np
 import pyarrow as pa
 
 from calibra.dataset import Dataset
-from calibra.engine import kernels
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.transforms import episode_arrays
 from calibra.transforms import retarget as math_
 from calibra.transforms.retarget import QUAT_ORDERS
 
@@ -36,26 +36,6 @@ def quat_order(ds: Dataset, asked: str | None) -> str:
     raise BadInput(ds.info["source"], "does not say how its quaternions are laid out: pass --quat-order xyzw or wxyz")
 
 
-def _episodes(ds: Dataset, role: str):
-    """Each episode's frames, read in one ordered pass: episode, timestamps, poses (T, >=7), actions,
-    states and whether every pose and action is there."""
-    table = ds.con.sql(f"SELECT episode_index, timestamp, {role} AS pose, action, state FROM steps "
-                       "ORDER BY episode_index, frame_index").to_arrow_table()
-    ep = table["episode_index"].to_numpy()
-    t = table["timestamp"].to_numpy().astype(np.float64)
-    pose, pose_ok, _ = kernels.list_rows(table["pose"].combine_chunks(), None)
-    action, action_ok, _ = kernels.list_rows(table["action"].combine_chunks(), None)
-    state, _, _ = kernels.list_rows(table["state"].combine_chunks(), None)
-    if pose is None:
-        raise BadInput(ds.info["source"], f"has no {role} to read poses from")
-    starts = np.flatnonzero(np.r_[True, ep[1:] != ep[:-1]]) if ep.size else np.zeros(0, dtype=int)
-    for a, b in zip(starts, np.r_[starts[1:], ep.size], strict=True):
-        yield {"episode": int(ep[a]), "t": t[a:b], "pose": pose[a:b].astype(np.float64),
-               "ok": bool((pose_ok[a:b] & action_ok[a:b]).all()),
-               "action": action[a:b].astype(np.float64) if action is not None else None,
-               "state": state[a:b] if state is not None else np.zeros((b - a, 0))}
-
-
 def convert(ds: Dataset, role: str, order: str, carried: list[int], pad: bool) -> tuple[dict, dict, list]:
     """episode -> its new actions (T-1 or T, 6+g) with the timestamps and states of the frames kept,
     the drift per episode, and the episodes skipped."""
@@ -64,9 +44,11 @@ def convert(ds: Dataset, role: str, order: str, carried: list[int], pad: bool) -
         raise BadInput(ds.info["source"], f"its {role} has {width} values: a pose needs 7 (x, y, z and a "
                                           "quaternion); name the pose keys with --obs-key-pos / --obs-key-quat")
     converted, drifts, skipped = {}, {}, []
-    for e in _episodes(ds, role):
-        ep, pose, action = e["episode"], e["pose"], e["action"]
-        if len(pose) < 2 or not e["ok"] or not np.isfinite(pose[:, :7]).all():
+    for e in episode_arrays.episodes(ds):
+        ep, pose, action = e.episode, e.role(role), e.action
+        if pose is None or not pose.shape[1]:
+            raise BadInput(ds.info["source"], f"has no {role} to read poses from")
+        if len(pose) < 2 or not e.complete or not np.isfinite(pose[:, :7]).all():
             skipped.append({"episode_index": ep, "why": "fewer than 2 frames" if len(pose) < 2 else "missing values"})
             continue
         quat = pose[:, 3:7]
@@ -81,7 +63,7 @@ def convert(ds: Dataset, role: str, order: str, carried: list[int], pad: bool) -
         if pad:
             rows = np.vstack([rows, np.hstack([np.zeros(6), action[-1, carried] if carried else []])])
         n = len(rows)
-        converted[ep] = {"actions": rows, "timestamps": e["t"][:n], "states": e["state"][:n]}
+        converted[ep] = {"actions": rows, "timestamps": e.t[:n], "states": e.state[:n]}
     return converted, drifts, skipped
 
 
