@@ -96,8 +96,8 @@ def cure(
     common.out.print(f"cured {n_eps} episodes ({', '.join(chosen)}): {result['frames_before']} frames -> "
                      f"{result['frames_after']}; {len(result['episodes_skipped'])} skipped (missing values)",
                      highlight=False)
-    for key in result["features_dropped"]:
-        common.out.print(f"feature {key} dropped: the new frame grid no longer lines up with it", highlight=False)
+    for key, why in result["features_dropped"].items():
+        common.out.print(f"feature {key} dropped: {why}", highlight=False)
     if "metrics" in result:
         rows = [[r["metric"], _number(r["before"]), f"[{_number(r['ci_low'])}, {_number(r['ci_high'])}]",
                  _number(r["after"]), r["against_interval"] or "-"] for r in _meant(result["metrics"], chosen)]

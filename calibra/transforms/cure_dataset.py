@@ -15,6 +15,7 @@ from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.transforms import cure as cure_steps
 from calibra.transforms.episode_arrays import EpisodeArrays, episodes
+from calibra.transforms.videos import absent_features
 
 FORMATS = ("lerobot", "npz")
 MANIFEST = "cure_manifest.json"
@@ -152,8 +153,12 @@ def _write_lerobot(ds: Dataset, cured: dict, out: Path, grid_changed: bool) -> d
                 columns[name] = table[name].take(pa.array(c["rows"]))
         return pa.table(columns)
 
-    # A new grid (interpolation) no longer lines up with the videos, images and other columns.
-    dropped = [*media, *others] if grid_changed else []
+    # A new grid (interpolation) no longer lines up with the videos, images and other columns;
+    # on the source's grid only the videos whose files are not there go (LeRobot would fetch them).
+    if grid_changed:
+        dropped = {k: "the new frame grid no longer lines up with it" for k in (*media, *others)}
+    else:
+        dropped = {k: "the source has no file of it for most episodes" for k in absent_features(ds)}
     offsets = {ep: float(c["t"][0]) for ep, c in cured.items() if len(c["t"])} if not grid_changed else {}
     written = ds.export(sorted(cured), out, "v3.0", transform=transform, features={k: None for k in dropped},
                         video_offsets=offsets)
@@ -201,7 +206,7 @@ def cure(ds: Dataset, out, options: CureOptions | None = None, fmt: str = "lerob
     manifest = {
         "source": ds.info["source"], "format": fmt, "options": asdict(o),
         "gripper_dims": {"action": grip_a, "state": grip_s}, "grid_changed": grid_changed,
-        "features_dropped": written["features_dropped"] if written else [],
+        "features_dropped": written["features_dropped"] if written else {},
         "frames_before": sum(e["frames_before"] for e in entries.values()),
         "frames_after": sum(e["frames_after"] for e in entries.values()),
         "episodes_skipped": [int(ep) for ep, e in entries.items() if e.get("skipped")],

@@ -17,10 +17,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from calibra.adapters import lerobot_layout as layout
-from calibra.coreset.export import check_destination, video_ranges
+from calibra.coreset.export import check_destination
 from calibra.dataset import Dataset
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.transforms.videos import missing_videos
 
 MANIFEST = "fix_manifest.json"
 # The findings a fix is meant to remove, and what it does about each.
@@ -36,24 +37,6 @@ REPAIRS = {
     "unreadable_file": "unreadable files left out (their episodes were already missing)",
 }
 SEVERITIES = {"critical": ("critical",), "warning": ("critical", "warning")}
-
-
-def _video_path(info: dict, key: str, version: str, episode: int, ranges: dict) -> str:
-    chunks = info.get("chunks_size") or 1000
-    r = ranges.get(episode) or {}
-    default = (layout.V30_VIDEO_PATH if version == "v3.0" else layout.V21_VIDEO_PATH)
-    # Every key either layout's template may name: some v2.1 datasets carry v3.0-style keys.
-    return (info.get("video_path") or default).format(
-        video_key=key, episode_chunk=episode // chunks, episode_index=episode,
-        chunk_index=r.get(f"videos/{key}/chunk_index", episode // chunks) or 0,
-        file_index=r.get(f"videos/{key}/file_index") or 0)
-
-
-def missing_videos(root: Path, info: dict, version: str, episodes: list[int], ranges: dict) -> dict[str, list[int]]:
-    """video key -> the episodes whose video file is not there."""
-    keys = [k for k, f in (info.get("features") or {}).items() if f.get("dtype") == "video"]
-    return {k: [e for e in episodes if not (root / _video_path(info, k, version, e, ranges)).is_file()]
-            for k in keys}
 
 
 def undeclared_features(ds: Dataset, info: dict) -> dict[str, dict]:
@@ -108,9 +91,8 @@ def plan(ds: Dataset, drop_episodes: list[int] | None, drop_flagged: str | None,
     root = Path(ds.info["root"])
     info = json.loads((root / layout.INFO_PATH).read_text())
     version = "v3.0" if ds.info["format_version"] == "v3.0" else "v2.1"
-    ranges = video_ranges(root) if version == "v3.0" else {}
     kept = [e for e in episodes if e not in dropped]
-    absent = {} if keep_missing_videos else missing_videos(root, info, version, kept, ranges)
+    absent = {} if keep_missing_videos else missing_videos(root, info, version, kept)
     # A feature most episodes lack goes; where most have it, the episodes without it go instead.
     features_dropped = sorted(k for k, missing in absent.items() if 2 * len(missing) > len(kept))
     for key, missing in absent.items():

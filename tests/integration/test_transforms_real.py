@@ -96,3 +96,17 @@ def test_lerobots_own_loader_reads_the_fixed_dataset(name, tmp_path):
     info = json.loads((out / "meta" / "info.json").read_text())
     assert int(frames) == info["total_frames"] and int(episodes) == r["episodes_kept"]
     assert json.loads(last) == list(range(r["episodes_kept"]))
+
+
+@pytest.mark.skipif(LEROBOT_PYTHON is None, reason="LeRobot's loader needs torch and torchvision, too heavy for CI: "
+                                                   "set LEROBOT_PYTHON to a Python with lerobot installed")
+def test_lerobots_own_loader_reads_a_cured_dataset(tmp_path):
+    out = tmp_path / "grape_cured"
+    result = CliRunner().invoke(app, ["cure", shared_path("lerobot_v30_piper_act_grape"), "--out", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    r = json.loads(result.stdout)
+    p = subprocess.run([LEROBOT_PYTHON, "-c", LOAD_EVERY_EPISODE, str(out)], capture_output=True, text=True,
+                       timeout=600, env={**os.environ, "HF_HUB_OFFLINE": "1"})
+    assert p.returncode == 0, p.stderr[-2000:]
+    frames, episodes, _ = p.stdout.split(maxsplit=2)
+    assert int(frames) == r["frames_after"] and int(episodes) == len(r["per_episode"])

@@ -1,0 +1,39 @@
+"""Which of a LeRobot dataset's declared videos are on disk: many shared datasets declare video
+features and ship none of the mp4 files, which LeRobot's loader then tries to fetch."""
+
+import json
+from pathlib import Path
+
+from calibra.adapters import lerobot_layout as layout
+from calibra.coreset.export import video_ranges
+
+
+def _video_path(info: dict, key: str, version: str, episode: int, ranges: dict) -> str:
+    chunks = info.get("chunks_size") or 1000
+    r = ranges.get(episode) or {}
+    default = (layout.V30_VIDEO_PATH if version == "v3.0" else layout.V21_VIDEO_PATH)
+    # Every key either layout's template may name: some v2.1 datasets carry v3.0-style keys.
+    return (info.get("video_path") or default).format(
+        video_key=key, episode_chunk=episode // chunks, episode_index=episode,
+        chunk_index=r.get(f"videos/{key}/chunk_index", episode // chunks) or 0,
+        file_index=r.get(f"videos/{key}/file_index") or 0)
+
+
+def missing_videos(root: Path, info: dict, version: str, episodes: list[int]) -> dict[str, list[int]]:
+    """video key -> the episodes of ``episodes`` whose video file is not there."""
+    ranges = video_ranges(root) if version == "v3.0" else {}
+    keys = [k for k, f in (info.get("features") or {}).items() if f.get("dtype") == "video"]
+    return {k: [e for e in episodes if not (root / _video_path(info, k, version, e, ranges)).is_file()]
+            for k in keys}
+
+
+def absent_features(ds) -> list[str]:
+    """The video features of a landed LeRobot dataset that most of its episodes have no file of."""
+    if ds.info["format"] != "lerobot":
+        return []
+    root = Path(ds.info["root"])
+    info = json.loads((root / layout.INFO_PATH).read_text())
+    episodes = [int(r["episode_index"]) for r in ds.sql("SELECT episode_index FROM episodes").to_dicts()]
+    version = "v3.0" if ds.info["format_version"] == "v3.0" else "v2.1"
+    return sorted(k for k, missing in missing_videos(root, info, version, episodes).items()
+                  if 2 * len(missing) > len(episodes))
