@@ -2,8 +2,6 @@
 uniform grid and trimmed of its static ends (calibra.transforms.cure), written as LeRobot v3.0 or
 one .npz per episode with cure_manifest.json, then audited against the source."""
 
-import os
-import shutil
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -14,6 +12,7 @@ from calibra.dataset import Dataset
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.transforms import cure as cure_steps
+from calibra.transforms import output
 from calibra.transforms.episode_arrays import EpisodeArrays, episodes
 from calibra.transforms.videos import absent_features
 
@@ -165,14 +164,10 @@ def _write_lerobot(ds: Dataset, cured: dict, out: Path, grid_changed: bool) -> d
     return {**written, "features_dropped": dropped}
 
 
-def _write_npz(cured: dict, out: Path) -> None:
-    tmp = ws.temp_folder(out.parent, f".{out.name}.")
-    try:
-        for ep, c in cured.items():
-            np.savez(tmp / f"episode_{ep:06d}.npz", actions=c["action"], states=c["state"], timestamps=c["t"])
-        os.replace(tmp, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+def _write_npz(cured: dict, folder: Path) -> None:
+    folder.mkdir()
+    for ep, c in cured.items():
+        np.savez(folder / f"episode_{ep:06d}.npz", actions=c["action"], states=c["state"], timestamps=c["t"])
 
 
 def cure(ds: Dataset, out, options: CureOptions | None = None, fmt: str = "lerobot", on_episode=None) -> dict:
@@ -181,9 +176,7 @@ def cure(ds: Dataset, out, options: CureOptions | None = None, fmt: str = "lerob
     o = options or CureOptions()
     if fmt not in FORMATS:
         raise BadInput(fmt, f"--format is one of {', '.join(FORMATS)}")
-    out = Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise BadInput(out, "exists and is not empty: choose another --out")
+    out = output.check_new(out)
     check_options(ds, o)
     rates = _rates(ds)
     if "interpolate" in o.remedies and o.hz is None and not all(rates.values()):
@@ -198,10 +191,15 @@ def cure(ds: Dataset, out, options: CureOptions | None = None, fmt: str = "lerob
         if on_episode:
             on_episode(i + 1, total)
     grid_changed = any(c["rows"] is None for c in cured.values())
-    out.parent.mkdir(parents=True, exist_ok=True)
-    written = _write_lerobot(ds, cured, out, grid_changed) if fmt == "lerobot" else None
-    if fmt == "npz":
-        _write_npz(cured, out)
+    with output.building(out) as folder:
+        written = _write_lerobot(ds, cured, folder, grid_changed) if fmt == "lerobot" else _write_npz(cured, folder)
+        manifest = _manifest(ds, o, fmt, cured, written, grid_changed)
+        ws.write_json(folder / MANIFEST, manifest)
+    return manifest
+
+
+def _manifest(ds: Dataset, o: CureOptions, fmt: str, cured: dict, written: dict | None, grid_changed: bool) -> dict:
+    grip_a, grip_s = list(ds.info.get("gripper_dims") or []), state_grippers(ds)
     entries = {str(ep): c["entry"] for ep, c in cured.items()}
     manifest = {
         "source": ds.info["source"], "format": fmt, "options": asdict(o),
@@ -214,5 +212,4 @@ def cure(ds: Dataset, out, options: CureOptions | None = None, fmt: str = "lerob
     }
     if written:
         manifest["episode_map"] = {str(k): v for k, v in written["episode_map"].items()}
-    ws.write_json(out / MANIFEST, manifest)
     return manifest

@@ -9,7 +9,6 @@ audits the output and counts, check by check, the findings before and after.
 
 import json
 import os
-import shutil
 import time
 from pathlib import Path
 
@@ -17,10 +16,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from calibra.adapters import lerobot_layout as layout
-from calibra.coreset.export import check_destination
 from calibra.dataset import Dataset
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.transforms import output
 from calibra.transforms.videos import missing_videos
 
 MANIFEST = "fix_manifest.json"
@@ -131,29 +130,35 @@ def fix(ds: Dataset, out=None, drop_episodes: list[int] | None = None, drop_flag
         backup = Path(backup) if backup else root.with_name(f"{root.name}.calibra-backup-{stamp}")
         if backup.exists():
             raise BadInput(backup, "exists: choose another --backup")
-        target = root.with_name(f".{root.name}.calibra-fix-{os.getpid()}")
     else:
-        check_destination(out, None)
-        target = Path(out)
+        out = output.check_new(out)
     steps = plan(ds, drop_episodes, drop_flagged, keep_missing_videos)
     before = ds.audit()
-    target.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        written = ds.export(steps["kept"], target, steps["version"],
-                            features={**steps["features_declared"], **{k: None for k in steps["features_dropped"]}})
-        if in_place:
-            _swap_in(root, target, backup)
-    finally:
-        if in_place and target.exists():
-            shutil.rmtree(target, ignore_errors=True)
-    fixed = root if in_place else target
+    fixed = root if in_place else out
+    features = {**steps["features_declared"], **{k: None for k in steps["features_dropped"]}}
+    # The dataset and its manifest are written under a temporary name, then renamed (or swapped in).
+    target = root.with_name(f".{root.name}.calibra-fix-{os.getpid()}") if in_place else None
+    with output.building(target or out) as folder:
+        written = ds.export(steps["kept"], folder, steps["version"], features=features)
+        manifest = _manifest(ds, steps, written, fixed, backup if in_place else None)
+        ws.write_json(folder / MANIFEST, manifest)
+    if in_place:
+        _swap_in(root, target, backup)
     with calibra.open(fixed, workspace=ds._workspace_root) as new:
         after = new.audit()
     counts_before, counts_after = _counts(before), _counts(after)
+    manifest["findings"] = [{"check": c, "before": counts_before.get(c, 0), "after": counts_after.get(c, 0),
+                             "repair": REPAIRS[c]} for c in REPAIRS if counts_before.get(c) or counts_after.get(c)]
+    manifest["findings_after"] = [f for f in after["findings"] if f["check"] in REPAIRS]
+    ws.write_json(fixed / MANIFEST, manifest)
+    return manifest
+
+
+def _manifest(ds: Dataset, steps: dict, written: dict, fixed: Path, backup: Path | None) -> dict:
     declared = steps["info"]
-    new_info = json.loads((fixed / layout.INFO_PATH).read_text())
-    manifest = {
-        "source": ds.info["source"], "path": str(fixed), "backup": str(backup) if in_place else None,
+    new_info = json.loads((Path(written["path"]) / layout.INFO_PATH).read_text())
+    return {
+        "source": ds.info["source"], "path": str(fixed), "backup": str(backup) if backup else None,
         "codebase_version": written["codebase_version"],
         "info_json": {k: {"before": declared.get(k), "after": new_info.get(k)}
                       for k in ("total_episodes", "total_frames", "total_tasks", "splits")
@@ -163,9 +168,4 @@ def fix(ds: Dataset, out=None, drop_episodes: list[int] | None = None, drop_flag
         "video_features_dropped": steps["features_dropped"],
         "features_declared": sorted(steps["features_declared"]),
         "episode_map": {str(k): v for k, v in written["episode_map"].items()},
-        "findings": [{"check": c, "before": counts_before.get(c, 0), "after": counts_after.get(c, 0),
-                      "repair": REPAIRS[c]} for c in REPAIRS if counts_before.get(c) or counts_after.get(c)],
-        "findings_after": [f for f in after["findings"] if f["check"] in REPAIRS],
     }
-    ws.write_json(fixed / MANIFEST, manifest)
-    return manifest

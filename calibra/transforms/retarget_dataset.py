@@ -3,9 +3,6 @@ first seven values, or the state landed from --obs-key-pos / --obs-key-quat) tur
 local-frame deltas, written as LeRobot v3.0 (then audited) or one .npz per episode, with the
 round-trip drift measured on every episode."""
 
-import json
-import os
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +11,7 @@ import pyarrow as pa
 from calibra.dataset import Dataset
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
-from calibra.transforms import episode_arrays
+from calibra.transforms import episode_arrays, output
 from calibra.transforms import retarget as math_
 from calibra.transforms.retarget import QUAT_ORDERS
 
@@ -67,14 +64,10 @@ def convert(ds: Dataset, role: str, order: str, carried: list[int], pad: bool) -
     return converted, drifts, skipped
 
 
-def _write_npz(converted: dict, out: Path) -> None:
-    tmp = ws.temp_folder(out.parent, f".{out.name}.")
-    try:
-        for e, arrays in converted.items():
-            np.savez(tmp / f"episode_{e:06d}.npz", **arrays)
-        os.replace(tmp, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+def _write_npz(converted: dict, folder: Path) -> None:
+    folder.mkdir()
+    for e, arrays in converted.items():
+        np.savez(folder / f"episode_{e:06d}.npz", **arrays)
 
 
 def _write_lerobot(ds: Dataset, converted: dict, out: Path, names: list[str]) -> dict:
@@ -87,12 +80,9 @@ def _write_lerobot(ds: Dataset, converted: dict, out: Path, names: list[str]) ->
         return table.set_column(table.column_names.index("frame_index"), "frame_index",
                                 pa.array(np.arange(n, dtype=np.int64)))
 
-    width = len(names)
-    features = {"action": {"dtype": "float32", "shape": [width], "names": names}}
-    info_json = Path(ds.info["root"]) / "meta" / "info.json"
-    source_features = json.loads(info_json.read_text()).get("features", {}) if ds.info["format"] == "lerobot" else {}
-    videos = [k for k, f in source_features.items() if f.get("dtype") == "video"]
-    features.update({k: None for k in videos})  # a new frame grid: the videos no longer line up
+    features = {"action": {"dtype": "float32", "shape": [len(names)], "names": names}}
+    # one frame fewer (or a padded last frame): the videos and images no longer line up
+    features.update({f["name"]: None for f in ds.info["features"] if f["kind"] in ("video", "image")})
     return ds.export(sorted(converted), out, "v3.0", transform=transform, features=features)
 
 
@@ -101,9 +91,7 @@ def retarget(ds: Dataset, out, role: str = "action", order: str | None = None, p
     """Convert every episode; write ``out``; return the summary (what `calibra retarget --json` prints)."""
     if fmt not in FORMATS:
         raise BadInput(fmt, f"--format is one of {', '.join(FORMATS)}")
-    out = Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise BadInput(out, "exists and is not empty: choose another --out")
+    out = output.check_new(out)
     order = quat_order(ds, order)
     action_dim = int(ds.info.get("action_dim") or 0)
     if gripper_dims is None:
@@ -115,11 +103,17 @@ def retarget(ds: Dataset, out, role: str = "action", order: str | None = None, p
     if not converted:
         raise BadInput(ds.info["source"], f"no episode could be converted ({skipped[:3]})")
     names = DELTA_NAMES + [f"gripper[{d}]" for d in gripper_dims]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    written = _write_lerobot(ds, converted, out, names) if fmt == "lerobot" else None
-    if fmt == "npz":
-        _write_npz(converted, out)
-    manifest = {
+    with output.building(out) as folder:
+        written = _write_lerobot(ds, converted, folder, names) if fmt == "lerobot" else _write_npz(converted, folder)
+        manifest = _manifest(ds, role, order, names, pad, fmt, converted, drifts, skipped)
+        ws.write_json(folder / MANIFEST, manifest)
+    if written:
+        manifest["export"] = {**written, "path": str(out)}
+    return manifest
+
+
+def _manifest(ds: Dataset, role, order, names, pad, fmt, converted, drifts, skipped) -> dict:
+    return {
         "source": ds.info["source"], "poses_from": role, "quat_order": order, "euler": "intrinsic XYZ, radians",
         "action_names": names, "padded": pad, "format": fmt,
         "episodes_converted": len(converted), "episodes_skipped": skipped,
@@ -130,7 +124,3 @@ def retarget(ds: Dataset, out, role: str = "action", order: str | None = None, p
         "per_episode": {str(e): {"frames": len(converted[e]["actions"]), "drift_position": p, "drift_rotation_rad": r}
                         for e, (p, r) in drifts.items()},
     }
-    ws.write_json(out / MANIFEST, manifest)
-    if written:
-        manifest["export"] = written
-    return manifest

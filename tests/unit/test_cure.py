@@ -178,3 +178,18 @@ def test_bad_input_is_one_line_and_exit_3(tmp_path):
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
     result = runner.invoke(app, ["cure", str(root), "--out", str(tmp_path / "c"), "--remedy", "polish"])
     assert result.exit_code == 3 and "smooth, interpolate, trim" in result.output
+
+
+def test_an_interrupted_cure_leaves_nothing_that_looks_finished(tmp_path, monkeypatch):
+    from calibra.transforms import cure_dataset
+
+    root = _dataset(tmp_path, n_episodes=2)
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cure_dataset, "_manifest", interrupted)  # the data is written, the manifest is not
+    out = tmp_path / "cured"
+    result = runner.invoke(app, ["cure", str(root), "--out", str(out)])
+    assert result.exit_code != 0
+    assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

@@ -108,3 +108,19 @@ def test_bad_input_is_one_line_and_exit_3(make_dataset, tmp_path):
     for args in usage:
         result = runner.invoke(app, ["fix", str(root), *args])
         assert result.exit_code != 0 and "Traceback" not in result.output
+
+
+def test_an_interrupted_fix_leaves_the_source_and_no_output(make_dataset, tmp_path, monkeypatch):
+    from calibra.transforms import fix
+
+    root = make_dataset(n_episodes=3, seed=35)
+    original = {p.relative_to(root): p.read_bytes() for p in root.rglob("*") if p.is_file()}
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(fix, "_manifest", interrupted)
+    for args in (["--out", str(tmp_path / "fixed")], ["--in-place", "--backup", str(tmp_path / "backup")]):
+        assert runner.invoke(app, ["fix", str(root), *args]).exit_code != 0
+        assert {p.relative_to(root): p.read_bytes() for p in root.rglob("*") if p.is_file()} == original
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([root.name, "calibra_home"])
