@@ -170,7 +170,7 @@ class Dataset:
 
 
 def open_dataset(source, workspace=None, action_key=None, state_key=None, on_step=None,
-                 gripper_dims=None, sigma_limit=None, source_options: dict | None = None) -> Dataset:
+                 gripper_dims=None, sigma_limit=None, source_options: dict | None = None, engine=None) -> Dataset:
     """Land (or reuse) ``source`` and return its :class:`Dataset`.
 
     Args:
@@ -183,6 +183,13 @@ def open_dataset(source, workspace=None, action_key=None, state_key=None, on_ste
         source_options: how to read a non-LeRobot source: ``format`` (force an adapter), ``fps``,
             ``obs_key_pos`` / ``obs_key_quat`` (HDF5), ``state_topic`` / ``action_topic`` /
             ``split_gap_s`` / ``split_topic`` (MCAP). See ``calibra land --help``.
+        engine: ``"ray"`` (or a started calibra.engine.distributed.RayEngine) to compute the
+            per-episode metrics as Ray tasks; None or ``"embedded"`` computes them here.
     """
+    if isinstance(engine, str):
+        from calibra.engine.distributed import engine_of
+
+        engine = engine_of(engine, None)
     return Dataset(open_catalog(str(source), workspace, action_key, state_key, on_step,
-                                gripper_dims=gripper_dims, sigma_limit=sigma_limit, source_options=source_options))
+                                gripper_dims=gripper_dims, sigma_limit=sigma_limit, source_options=source_options,
+                                engine=engine))

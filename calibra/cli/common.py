@@ -34,6 +34,12 @@ GripperDims = Annotated[str | None, typer.Option(
     "--gripper-dims", help="0-based action dimensions that are grippers, e.g. 6,13 (default: named 'gripper').")]
 Reference = Annotated[str | None, typer.Option(
     "--reference", help="A reference profile's name (see `calibra references`).")]
+Engine = Annotated[str | None, typer.Option(
+    "--engine", envvar="CALIBRA_ENGINE", help="embedded (default: this process) or ray (the per-episode metrics "
+                                               "as Ray tasks; pip install 'calibra-robotics[ray]').")]
+Address = Annotated[str | None, typer.Option(
+    "--address", envvar="CALIBRA_RAY_ADDRESS", help="With --engine ray: auto (a running cluster) or "
+                                                    "ray://head:10001 (default: a local Ray on this machine's cores).")]
 SigmaLimit = Annotated[float | None, typer.Option("--sigma-limit", min=0.5,
                                                   help="Jerk-spike threshold in MADs (default 5).")]
 
@@ -62,10 +68,13 @@ class SourceArgs:
     action_key: str | None = None
     state_key: str | None = None
     options: dict = field(default_factory=dict)
+    engine: str | None = None  # embedded or ray
+    address: str | None = None  # where Ray runs, with engine ray
 
 
 # The options every dataset command takes besides SOURCE_FLAGS: parameter name -> its annotation.
-DATASET_FLAGS = {"workspace": Workspace, "action_key": ActionKey, "state_key": StateKey}
+DATASET_FLAGS = {"workspace": Workspace, "action_key": ActionKey, "state_key": StateKey, "engine": Engine,
+                 "address": Address}
 
 
 def dataset_options(format_flag: str = "--format"):
@@ -89,7 +98,7 @@ def dataset_options(format_flag: str = "--format"):
 
         @functools.wraps(command)
         def wrapper(*args, **kwargs):
-            src = SourceArgs(*(kwargs.pop(name, None) for name in DATASET_FLAGS),
+            src = SourceArgs(**{name: kwargs.pop(name, None) for name in DATASET_FLAGS},
                              options={name: kwargs.pop(name, None) for _, name, _, _ in SOURCE_FLAGS})
             return command(*args, src=src, **kwargs)
 
@@ -181,7 +190,7 @@ def opened(source: str, src: SourceArgs, quiet: bool = False, side: str | None =
 
     with progress(not quiet) as step:
         ds = open_dataset(source, src.workspace, src.action_key, src.state_key, on_step=step,
-                          source_options=src.options, **options)
+                          source_options=src.options, engine=start_engine(src.engine, src.address), **options)
     remembered = ds._cat.remembered
     if remembered:
         who, flag = (f"{side} read", f"--{side}-option") if side else ("read", "options")
@@ -191,6 +200,13 @@ def opened(source: str, src: SourceArgs, quiet: bool = False, side: str | None =
         yield ds
     finally:
         ds.close()
+
+
+def start_engine(name: str | None, address: str | None):
+    """The engine a command's --engine / --address ask for (None: the embedded one), started."""
+    from calibra.engine.distributed import engine_of
+
+    return engine_of(name, address)
 
 
 def describe_options(options: dict) -> str:

@@ -51,6 +51,8 @@ def run(
         "--select", "-s", help="Only these datasets (repeatable).")] = None,
     fail_on: Annotated[str, typer.Option(help="warn or error: the lowest severity that fails the run.")] = "error",
     junit: Annotated[Path | None, typer.Option("--junit-xml", help="Also write the results as JUnit XML.")] = None,
+    engine: common.Engine = None,
+    address: common.Address = None,
     json_out: common.JsonFlag = False,
 ) -> None:
     """Audit every dataset of calibra.yml (only new or changed episodes), run every check, print the
@@ -62,7 +64,7 @@ def run(
         raise typer.BadParameter(f"'{fail_on}' is not one of {', '.join(FAIL_ON)}", param_hint="--fail-on")
     spec = config.load(project)
     with common.progress(not json_out) as step:
-        report = run_project(spec, select, fail_on, on_step=step)
+        report = run_project(spec, select, fail_on, on_step=step, engine=common.start_engine(engine, address))
     if junit:
         ws.write_text(junit, junit_xml(report))
     if json_out:

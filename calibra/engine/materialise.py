@@ -123,10 +123,12 @@ class PythonPass:
     """The per-chunk metrics over some episodes (Python metrics, and SQL macros over the
     step_intervals clock): one read of the frames, chunk by chunk."""
 
-    def __init__(self, con, roles: tuple[str, ...], options: Options, periods: dict[int, float] | None = None):
+    def __init__(self, con, roles: tuple[str, ...], options: Options, periods: dict[int, float] | None = None,
+                 engine=None, folder: Path | None = None, info: dict | None = None):
         self.con, self.roles, self.options = con, roles, options
         self.periods = periods  # episode -> its own period, where the episodes run at different rates
-        self.kept: list[kernels.Chunk] | None = []
+        self.engine, self.folder, self.info = engine, folder, info  # a RayEngine runs the passes as tasks
+        self.kept: list[kernels.Chunk] | None = None if engine else []  # a task's chunks stay in its worker
         self._size = 0
         self.extra: tuple[str, ...] = ()
         self._local = threading.local()  # one DuckDB cursor per thread: a connection is not shared
@@ -217,6 +219,18 @@ class PythonPass:
                 collect(in_flight.popleft())
         return ids, columns
 
+    def frame(self, episodes: list[int] | None, everyone: list[Macro], dirty_only: list[Macro], dirty: set[int],
+              constants: Constants, with_moments: bool, frame_metrics: list[Macro], chunks=None) -> pl.DataFrame:
+        """run() as a table with a column per metric of ``frame_metrics`` (and the moments where
+        ``with_moments``): here, or shard by shard on the engine's workers."""
+        if self.engine is not None and chunks is None:
+            new = self.engine.frame(self.con, self.folder, self.info, self.options, self.periods, episodes, everyone,
+                                    dirty_only, dirty, constants, with_moments, frame_metrics, with_moments)
+            if new is not None:
+                return new
+        ids, columns = self.run(episodes, everyone, dirty_only, dirty, constants, with_moments, chunks=chunks)
+        return _python_frame(ids, columns, frame_metrics, moments=with_moments)
+
     def compute(self, chunk, everyone, dirty_only, dirty, constants, with_moments) -> dict[str, kernels.Column]:
         shared: dict = {}  # float64 copies and Frames, for every metric of this chunk
         out = kernels.run_metrics(chunk, everyone, self.options, constants, cache=shared)
@@ -258,7 +272,7 @@ def constants_from_moments(table: pl.DataFrame) -> dict:
 
 
 def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, Macro], info: dict,
-                on_step=None) -> tuple[Materialisation, dict]:
+                on_step=None, engine=None) -> tuple[Materialisation, dict]:
     """Bring ``episode_metrics.parquet`` up to date, then ``dataset_metrics.parquet``. The file
     holds every macro's column, scalars and vector features alike; the episode_metrics and
     episode_features views show the two kinds apart.
@@ -269,6 +283,8 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
         macros: the registry (name -> Macro).
         info: dataset.json; a change of columns, options or fps makes every value stale.
         on_step: called with a description of each pass.
+        engine: a calibra.engine.distributed.RayEngine to run the per-episode passes as tasks;
+            None runs them here.
 
     Returns:
         What was computed and reused, and the dataset constants (ranges, means, stds, options).
@@ -284,14 +300,15 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
     context = _key([info["steps"]["columns"], info["options"], info["fps"], info.get("gripper_dims"),
                     info.get("rates_differ", False), kernels.ENGINE_HASH])
     path = folder / ws.EPISODE_METRICS_PARQUET
-    result, constants, changed = _materialise_table(con, path, macros, current, context, info, report, on_step)
+    result, constants, changed = _materialise_table(con, path, macros, current, context, info, report, on_step,
+                                                    engine)
     if changed or not (folder / ws.DATASET_METRICS_PARQUET).exists():
         write_dataset_metrics(folder, result, {n: m for n, m in macros.items() if m.table == "episode_metrics"})
     return report, constants
 
 
 def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.DataFrame, context: str,
-                       info: dict, report: Materialisation, on_step):
+                       info: dict, report: Materialisation, on_step, engine=None):
     import polars as pl
 
     previous, state = _previous(path)
@@ -378,7 +395,8 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
     python = [m for m in macros.values() if m.view == PYTHON_VIEW]
     clock = [m for m in macros.values() if m.view == CLOCK_VIEW]
     options = options_of(info)
-    runner = PythonPass(con, kernels.ROLES, options, _periods(path.parent, info))  # both roles: the moments
+    # both roles: the moments
+    runner = PythonPass(con, kernels.ROLES, options, _periods(path.parent, info), engine, path.parent, info)
     absolute = [m for m in python if not m.relative] + [m for m in clock if not m.relative]
     relative = [m for m in python if m.relative]
     if any(m.relative for m in clock):
@@ -395,9 +413,8 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
     if stale or dirty:
         if on_step:
             on_step(f"frames: computing {', '.join(m.name for m in stale) or f'{len(dirty)} new or changed episodes'}")
-        ids, columns = runner.run(None if read_all else dirty, stale + (relative if guess else []), fresh,
-                                  set(dirty), guess or Constants(), True)
-        new = _python_frame(ids, columns, python + clock, moments=True)
+        new = runner.frame(None if read_all else dirty, stale + (relative if guess else []), fresh,
+                           set(dirty), guess or Constants(), True, python + clock)
         report.passes += 1
         merge(new, [m.name for m in stale], [m.name for m in fresh] + kernels.MOMENT_COLUMNS)
         speculative = new if guess else None
@@ -423,12 +440,12 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
             on_step(f"frames: computing {', '.join(m.name for m in stale_rel)} over the dataset's ranges")
         if runner.kept is not None and read_all:
             kept, runner.kept = runner.kept, None
-            ids, columns = runner.run(None, stale_rel, [], set(), k, False, chunks=kept)
+            new = runner.frame(None, stale_rel, [], set(), k, False, python, chunks=kept)
         else:
             runner.kept = None
-            ids, columns = runner.run(None, stale_rel, [], set(), k, False)
+            new = runner.frame(None, stale_rel, [], set(), k, False, python)
             report.passes += 1
-        merge(_python_frame(ids, columns, python), [m.name for m in stale_rel], [])
+        merge(new, [m.name for m in stale_rel], [])
     if fresh_rel:  # only where no episode changed (else every relative column is stale): old rows
         merge(None, [], [m.name for m in fresh_rel])
     runner.kept = None

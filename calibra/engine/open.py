@@ -41,7 +41,7 @@ def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
 
 def open_catalog(source: str, workspace=None, action_key=None, state_key=None, on_step=None,
                  macro_dir: Path | None = None, gripper_dims=None, sigma_limit=None,
-                 source_options: dict | None = None) -> Catalog:
+                 source_options: dict | None = None, engine=None) -> Catalog:
     """Land (or reuse) ``source``, materialise what changed, and return its catalog.
 
     Args:
@@ -51,6 +51,7 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         on_step: called with a short description of each long step, for progress display.
         macro_dir: a macros/ folder to use instead of the shipped one.
         gripper_dims, sigma_limit, source_options: see :func:`calibra.engine.landing.land`.
+        engine: a started RayEngine to run the per-episode passes as Ray tasks (None: here).
     """
     landed = landing.land(source, workspace, action_key, state_key, on_step, gripper_dims, sigma_limit,
                           source_options)
@@ -63,7 +64,7 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     con, tmp = catalog.build_temporary(folder)
     try:
         catalog.define_landing(con, folder, info, registry)
-        report, constants = materialise(con, folder, registry, info, on_step)
+        report, constants = materialise(con, folder, registry, info, on_step, engine)
         catalog.define_constants(con, folder, info, constants)
         pairs.write_pairs(folder)
         catalog.define_metric_views(con, folder, info, registry)

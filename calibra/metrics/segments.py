@@ -156,17 +156,13 @@ def first_in_episode(seg: np.ndarray) -> np.ndarray:
 
 
 def gram(x: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
-    """Each episode's x^T x, (n, D, D): one batched product over episodes padded to a common
-    length when that wastes little, else one product per episode."""
+    """Each episode's x^T x, (n, D, D), one episode at a time with numpy's own loops (einsum, not
+    BLAS): a value then depends on the episode's frames alone, never on which episodes share its
+    chunk or on how many threads BLAS runs (a padded batched product differed in the last bit)."""
     c = counts(seg, n)
-    longest, width = int(c.max(initial=0)), x.shape[1]
-    if n * longest <= 2 * x.shape[0]:
-        starts = np.r_[0, np.cumsum(c)[:-1]]
-        block = np.zeros((n, longest, width))
-        block[seg, np.arange(x.shape[0]) - starts[seg]] = x
-        return np.matmul(block.transpose(0, 2, 1), block)
     bounds = np.r_[0, np.cumsum(c)]
-    out = np.zeros((n, width, width))
+    out = np.zeros((n, x.shape[1], x.shape[1]))
     for i in np.flatnonzero(c):
-        out[i] = x[bounds[i]: bounds[i + 1]].T @ x[bounds[i]: bounds[i + 1]]
+        part = x[bounds[i]: bounds[i + 1]]
+        out[i] = np.einsum("ti,tj->ij", part, part, optimize=False)
     return out

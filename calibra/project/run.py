@@ -27,11 +27,11 @@ def _now() -> datetime:
     return datetime.now(timezone.utc)
 
 
-def _open(spec: DatasetSpec, home, on_step) -> Dataset:
+def _open(spec: DatasetSpec, home, on_step, engine=None) -> Dataset:
     o = spec.options
     return open_dataset(spec.source, home, o.get("action_key"), o.get("state_key"), on_step=on_step,
                         gripper_dims=o.get("gripper_dims"), sigma_limit=o.get("sigma_limit"),
-                        source_options={k: o.get(k) for k in SOURCE_OPTIONS})
+                        source_options={k: o.get(k) for k in SOURCE_OPTIONS}, engine=engine)
 
 
 def _previous(con, project: str, dataset: str) -> dict | None:
@@ -127,7 +127,8 @@ def _json_safe(rows: list[dict]) -> str:
     return json.dumps([{k: clean(v) for k, v in r.items()} for r in rows], default=str)
 
 
-def run(project: Project, select: list[str] | None = None, fail_on: str = "error", on_step=None) -> dict:
+def run(project: Project, select: list[str] | None = None, fail_on: str = "error", on_step=None,
+        engine=None) -> dict:
     """Run the project (or the ``select``-ed datasets); record the run; return what it found."""
     if fail_on not in FAIL_ON:
         raise BadInput(fail_on, f"--fail-on is one of {', '.join(FAIL_ON)}")
@@ -150,7 +151,7 @@ def run(project: Project, select: list[str] | None = None, fail_on: str = "error
             spec = project.datasets[name]
             if on_step:
                 on_step(f"{name}: landing and auditing", done=i, total=len(names))
-            datasets.append(_run_one(project, spec, home, run_id, started, before, found, rows, on_step))
+            datasets.append(_run_one(project, spec, home, run_id, started, before, found, rows, on_step, engine))
     finally:
         if before is not None:
             before.close()
@@ -161,9 +162,9 @@ def run(project: Project, select: list[str] | None = None, fail_on: str = "error
             "failed_checks": len(failures), "ok": not failures, "history": str(history.runs_folder(home) / run_id)}
 
 
-def _run_one(project, spec, home, run_id, started, before, found, rows, on_step) -> dict:
+def _run_one(project, spec, home, run_id, started, before, found, rows, on_step, engine=None) -> dict:
     try:
-        ds = _open(spec, home, on_step)
+        ds = _open(spec, home, on_step, engine)
     except CalibraError as exc:  # one dataset that cannot be read fails its run, not the others'
         result = Result("landing", "landing", "error", "error", str(exc))
         rows["check_results"].append({"run_id": run_id, "dataset": spec.name, **_result_row(result)})

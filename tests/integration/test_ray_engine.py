@@ -1,0 +1,105 @@
+"""--engine ray on a local Ray (2 CPUs): on every real dataset in ../shared/data, the per-episode
+and dataset tables equal the embedded engine's; a worker killed mid-run is retried and the result
+is still the same, with nothing half-written left; without Ray or without a reachable cluster, one
+line and exit 3."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+from typer.testing import CliRunner
+
+from calibra.cli.main import app
+from calibra.engine import distributed
+from tests.conftest import NO_SHARED_DATA, SHARED_DATA
+
+pytestmark = pytest.mark.integration
+ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'calibra-robotics[ray]'; the dev extra "
+                                        "and .ci/run install it)")
+
+
+def _references_module():
+    path = Path(__file__).resolve().parents[2] / "experiments" / "make_references.py"
+    spec = importlib.util.spec_from_file_location("make_references", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+# Every real dataset, read as the shipped reference profiles read it (options included).
+REAL = {folder: (options, inside[0] if inside else None)
+        for folder, (_, options, _, *inside) in _references_module().DATASETS.items()}
+TABLES = ("episode_metrics.parquet", "dataset_metrics.parquet", "episodes.parquet")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    yield
+    ray.shutdown()
+
+
+def _land(source, options, workspace, *engine):
+    result = CliRunner().invoke(app, ["land", source, *options, "--workspace", str(workspace), "--json", *engine])
+    assert result.exit_code == 0, result.output
+    return next((Path(workspace) / "datasets").iterdir())
+
+
+def _tables(folder: Path) -> dict:
+    out = {}
+    for name in TABLES:
+        t = pq.read_table(folder / name)
+        out[name] = t.sort_by("episode_index") if "episode_index" in t.column_names else t.sort_by("metric")
+    return out
+
+
+@pytest.mark.skipif(not SHARED_DATA.is_dir(), reason=NO_SHARED_DATA)
+@pytest.mark.parametrize("folder", sorted(REAL))
+def test_ray_gives_the_embedded_engines_tables(folder, tmp_path):
+    options, inside = REAL[folder]
+    source = str(SHARED_DATA / folder / inside) if inside else str(SHARED_DATA / folder)
+    embedded = _tables(_land(source, options, tmp_path / "embedded"))
+    on_ray = _tables(_land(source, options, tmp_path / "ray", "--engine", "ray"))
+    for name in TABLES:
+        a, b = embedded[name], on_ray[name]
+        assert a.column_names == b.column_names, name
+        differ = [c for c in a.column_names if a[c].to_pylist() != b[c].to_pylist()]
+        assert not differ, (name, differ)  # to the last bit
+
+
+def test_a_killed_worker_is_retried_and_the_result_is_the_same(make_dataset, tmp_path, monkeypatch):
+    root = make_dataset(n_episodes=12, defects={"jerk_spikes": 0.3, "dropped_frames": 0.2}, seed=61)
+    embedded = _tables(_land(str(root), [], tmp_path / "embedded"))
+    marker = tmp_path / "killed"
+    monkeypatch.setenv(distributed.FAULT_ENV, str(marker))
+    folder = _land(str(root), [], tmp_path / "ray", "--engine", "ray")
+    assert marker.exists()  # a task's worker died (os._exit) and Ray ran the task again
+    on_ray = _tables(folder)
+    for name in TABLES:
+        assert embedded[name].to_pylist() == on_ray[name].to_pylist(), name
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]  # no share or temporary left
+
+
+def test_bad_engine_input_is_one_line_and_exit_3(make_dataset, tmp_path, monkeypatch):
+    root = str(make_dataset(n_episodes=3, seed=62))
+    cases = [(["--engine", "spark"], "--engine is one of embedded, ray"),
+             (["--address", "auto"], "--address goes with --engine ray")]
+    for args, message in cases:
+        result = CliRunner().invoke(app, ["audit", root, "--workspace", str(tmp_path / "ws"), *args])
+        assert result.exit_code == 3 and message in result.output, result.output
+        assert len(result.output.strip().splitlines()) == 1
+    ray.shutdown()  # a fresh driver: nothing started to fall back on
+    try:
+        result = CliRunner().invoke(app, ["audit", root, "--engine", "ray", "--address", "127.0.0.1:1",
+                                          "--workspace", str(tmp_path / "ws")])
+        assert result.exit_code == 3 and "cannot be reached" in result.output, result.output
+        monkeypatch.setitem(sys.modules, "ray", None)  # as if the extra were not installed
+        result = CliRunner().invoke(app, ["audit", root, "--engine", "ray", "--workspace", str(tmp_path / "ws")])
+        assert result.exit_code == 3 and "pip install 'calibra-robotics[ray]'" in result.output, result.output
+    finally:
+        monkeypatch.delitem(sys.modules, "ray")
+        import ray as reloaded
+
+        reloaded.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
