@@ -59,9 +59,10 @@ def audit(data: Path, workspace: Path, engine: str, shards: int, workers: int) -
     shutil.rmtree(workspace, ignore_errors=True)
     p = subprocess.run([sys.executable, "-c", _AUDIT, str(data), str(workspace), engine, str(shards), str(workers)],
                        capture_output=True, text=True)
-    if p.returncode:
-        return {"error": p.stderr[-2000:]}
-    return json.loads(p.stdout.strip().splitlines()[-1])
+    lines = [line for line in p.stdout.splitlines() if line.startswith('{"wall_s"')]
+    if p.returncode or not lines:
+        return {"error": (p.stderr or p.stdout)[-2000:]}
+    return json.loads(lines[-1])
 
 
 def same_tables(a: Path, b: Path) -> bool:
@@ -114,8 +115,6 @@ def main() -> None:
         emit(result, args.out)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
-        if args.data is None:
-            pass  # the generated data was under scratch
 
 
 if __name__ == "__main__":

@@ -83,9 +83,10 @@ class RayEngine:
         import polars as pl
         import ray
 
-        rows = con.sql("SELECT episode_index, n_frames FROM episodes ORDER BY episode_index").fetchall()
+        rows = con.sql("SELECT episode_index, n_frames, source_file FROM episodes ORDER BY episode_index").fetchall()
         wanted = set(episodes) if episodes is not None else None
-        rows = [(e, n) for e, n in rows if wanted is None or e in wanted]
+        files_of = {e: f for e, _, f in rows}
+        rows = [(e, n) for e, n, _ in rows if wanted is None or e in wanted]
         shards = split(rows, self.cpus(), self.shards)
         macro_root = str(next(iter(everyone or dirty_only or frame_metrics)).path.parents[1])
         names = ([m.name for m in everyone], [m.name for m in dirty_only], [m.name for m in frame_metrics])
@@ -95,7 +96,7 @@ class RayEngine:
         share_dir.mkdir()
         try:
             fault = os.environ.get(FAULT_ENV)
-            refs = [_remote.remote(str(folder), info, macro_root, names, hashes, shard,
+            refs = [_remote.remote(str(folder), shard_info(info, shard, files_of), macro_root, names, hashes, shard,
                                    sorted(dirty & set(shard)), constants, with_moments, options, periods, moments,
                                    str(share_dir / f"shard-{i:05d}.parquet"), fault)
                     for i, shard in enumerate(shards)]
@@ -106,6 +107,19 @@ class RayEngine:
             shutil.rmtree(share_dir, ignore_errors=True)
         self.pass_seconds.append(time.perf_counter() - started)
         return pl.concat(frames, how="vertical_relaxed") if frames else None
+
+
+def shard_info(info: dict, shard: list[int], files_of: dict[int, str | None]) -> dict:
+    """dataset.json for a task: a LeRobot dataset's steps view over the files holding the shard's
+    episodes only, so a task reads those files' footers, not every file of the dataset."""
+    if info["format"] != "lerobot":
+        return info  # converted frames: a few files in the workspace, read by every task
+    root = Path(info["root"])
+    wanted = {str(root / f) for e in shard for f in (files_of.get(e) or "").split(";") if f}
+    files = [f for f in info["steps"]["files"] if f in wanted]
+    if not files or len(wanted) != len(files):
+        return info  # a path calibra cannot match: every file, as the embedded engine reads
+    return {**info, "steps": {**info["steps"], "files": files}}
 
 
 def _reachable(address: str | None, timeout_s: float = 3.0) -> None:
