@@ -5,7 +5,7 @@ Generates (or reuses, --data) a LeRobot v2.1 dataset of 20,000 episodes x 500 fr
 without images, then, each in its own process with an empty workspace: `calibra audit` on the
 embedded engine, and the same audit with its per-episode passes as --shards Ray tasks on a local
 Ray of --workers CPUs. Reports wall time, the driver's peak memory, each task's time and its
-worker's peak memory, checks that both engines wrote the same episode_metrics, and projects 100 M
+worker's peak memory, compares the two engines' episode_metrics value by value, and projects 100 M
 frames on 1, 8 and 64 workers from the measured cost per frame of a task and the driver's own
 time (the dataset-level steps, scaled with the episodes). Prints one JSON document.
 
@@ -59,19 +59,36 @@ def audit(data: Path, workspace: Path, engine: str, shards: int, workers: int) -
     shutil.rmtree(workspace, ignore_errors=True)
     p = subprocess.run([sys.executable, "-c", _AUDIT, str(data), str(workspace), engine, str(shards), str(workers)],
                        capture_output=True, text=True)
-    lines = [line for line in p.stdout.splitlines() if line.startswith('{"wall_s"')]
-    if p.returncode or not lines:
+    at = p.stdout.rfind('{"wall_s"')  # after DuckDB's progress bar, on the same line
+    if p.returncode or at < 0:
         return {"error": (p.stderr or p.stdout)[-2000:]}
-    return json.loads(lines[-1])
+    return json.loads(p.stdout[at:].splitlines()[0])
 
 
-def same_tables(a: Path, b: Path) -> bool:
+def compare_tables(a: Path, b: Path) -> dict:
+    """Both engines' episode_metrics: values equal to the last bit, and the largest relative
+    difference elsewhere (DuckDB's parallel aggregates can differ in the last bit with the chunks)."""
+    import numpy as np
     import pyarrow.parquet as pq
 
     def table(ws):
         return pq.read_table(next((ws / "datasets").iterdir()) / "episode_metrics.parquet").sort_by("episode_index")
 
-    return table(a).equals(table(b))
+    ta, tb = table(a), table(b)
+    out = {"values": 0, "bit_identical": 0, "differing": {}, "max_relative_difference": 0.0}
+    for name in ta.column_names:
+        x, y = ta[name].to_pylist(), tb[name].to_pylist()
+        out["values"] += len(x)
+        same = [u == v for u, v in zip(x, y, strict=True)]
+        out["bit_identical"] += sum(same)
+        if not all(same):
+            out["differing"][name] = len(same) - sum(same)
+            pairs = np.array([(u, v) for u, v, ok in zip(x, y, same, strict=True)
+                              if not ok and isinstance(u, float) and isinstance(v, float)])
+            if pairs.size:
+                rel = np.abs(pairs[:, 0] - pairs[:, 1]) / np.maximum(np.abs(pairs[:, 0]), 1e-300)
+                out["max_relative_difference"] = max(out["max_relative_difference"], float(rel.max()))
+    return out
 
 
 def project(ray: dict, embedded: dict, frames: int, target: int = 100_000_000) -> dict:
@@ -109,7 +126,7 @@ def main() -> None:
         result = {"experiment": "bench_distributed", "machine": machine(), "params": params(args),
                   "generate_s": generated_s, "embedded": embedded, "ray": ray}
         if "error" not in embedded and "error" not in ray:
-            result["same_episode_metrics"] = same_tables(scratch / "ws_embedded", scratch / "ws_ray")
+            result["episode_metrics_compared"] = compare_tables(scratch / "ws_embedded", scratch / "ws_ray")
             result["ray_vs_embedded_time"] = ray["wall_s"] / embedded["wall_s"]
             result["projection_100m_frames"] = project(ray, embedded, embedded["n_frames"])
         emit(result, args.out)

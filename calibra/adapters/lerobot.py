@@ -241,7 +241,9 @@ def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action
         has_index=all("index" in s.names for s in schemas),
         union_by_name="true" if union_by_name else "false",
     )
-    return duckdb.connect().execute(sql, {"files": [str(f) for f in files]}).fetchall()
+    con = duckdb.connect()
+    con.execute("SET enable_progress_bar = false")  # a long landing query must not draw on stdout
+    return con.execute(sql, {"files": [str(f) for f in files]}).fetchall()
 
 
 def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str | None = None,

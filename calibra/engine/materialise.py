@@ -135,7 +135,7 @@ class PythonPass:
 
     def cursor(self):
         if not hasattr(self._local, "cursor"):
-            self._local.cursor = self.con.cursor()
+            self._local.cursor = catalog.prepare(self.con.cursor())  # a cursor does not inherit SET
         return self._local.cursor
 
     def chunks(self, episodes: list[int] | None):
