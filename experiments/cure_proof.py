@@ -4,7 +4,8 @@ For each real LeRobot dataset named: plant dropped frames, action spikes and tim
 a copy (calibra corrupt's writer), cure the copy with the default remedies, and compare both with
 the original's 95% intervals:
 
-- dropout_rate and jitter_cv of the cured copy are within the original's interval, or better;
+- dropout_rate and jitter_cv of the cured copy are within the original's interval (or outside it
+  by less than the metric's negligible difference), or better;
 - jerk_spike_rate loses at least half of what the spikes added;
 - no metric that the corruption left within its interval is pushed to its worse side by the cure
   (a metric without a better direction: outside the interval at all, unless a remedy is meant to move it).
@@ -41,7 +42,7 @@ from calibra.transforms.cure_dataset import MEANT, CureOptions, cure  # noqa: E4
 
 DATASETS = ("lerobot_v21_unitree_g1_inspire", "lerobot_v30_piper_act_grape", "lerobot_v30_lingzu_bimanual_open50")
 NO_HARM = 0.05  # the cured dataset's held-out MSE may be at most 5% above the source's
-GOOD = ("within", "better")
+GOOD = ("within", "negligible", "better")
 
 
 def _cured(source: Path, out: Path, workspace: Path) -> dict:
@@ -66,7 +67,7 @@ def repair(root: Path, corruption: Corruption, scratch: Path, workspace: Path) -
     o, a = cured["jerk_spike_rate"]["before"], cured["jerk_spike_rate"]["after"]
     added = corrupted["jerk_spike_rate"]["after"] - o
     left = a - o
-    pushed = [m for m, r in cured.items() if corrupted[m]["against_interval"] == "within"
+    pushed = [m for m, r in cured.items() if corrupted[m]["against_interval"] in ("within", "negligible")
               and (r["against_interval"] == "worse" or (r["against_interval"] == "outside" and m not in meant))]
     return {
         "clock_within": clock, "clock_ok": all(v in GOOD for v in clock.values()),

@@ -28,6 +28,9 @@ def fix(
     keep_missing_videos: Annotated[bool, typer.Option(
         "--keep-missing-videos",
         help="Keep video features whose files are absent (LeRobot cannot load them).")] = False,
+    to_version: Annotated[str | None, typer.Option(
+        "--to-version",
+        help="Write LeRobot v2.1 or v3.0 (default: the source's; LeRobot 0.4 loads v3.0 only).")] = None,
     json_out: common.JsonFlag = False,
     src: common.SourceArgs | None = None,
 ) -> None:
@@ -47,7 +50,7 @@ def fix(
         raise typer.BadParameter("--backup goes with --in-place", param_hint="--backup")
     dropped = common.parse_dims(drop_episodes, "--drop-episodes")
     with common.opened(dataset, src, quiet=json_out) as ds:
-        result = run_fix(ds, out, dropped, drop_flagged, in_place, backup, keep_missing_videos)
+        result = run_fix(ds, out, dropped, drop_flagged, in_place, backup, keep_missing_videos, to_version)
     if json_out:
         common.print_json(result)
         return

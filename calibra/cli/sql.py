@@ -38,9 +38,14 @@ def sql(
     if unknown:
         raise BadInput(unknown[0], f"is not a SQL metric ({', '.join(sql_metrics)}; the others are Python)")
     exported = [e for e in export(found, dialect, fps) if not metric or e.name in metric or e.name == "step_intervals"]
+    if out is not None and out.is_dir():
+        raise BadInput(out, "is a folder: --out names the file to write")
     if json_out:
-        common.print_json({"dialect": dialect, "tested_against_duckdb": dialect in TESTED,
-                           "statements": [vars(e) for e in exported]})
+        document = {"dialect": dialect, "tested_against_duckdb": dialect in TESTED,
+                    "statements": [vars(e) for e in exported]}
+        if out:
+            ws.write_text(out, common.to_json(document) + "\n")
+        common.print_json(document)
         return
     header = [f"-- calibra's SQL metrics for {dialect}, transpiled from DuckDB by sqlglot"
               + ("" if dialect in TESTED else " (not tested against DuckDB's values)"),

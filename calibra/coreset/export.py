@@ -163,13 +163,27 @@ def _steps_info(cat: Catalog, tasks: dict[str, int], episodes: list[int]) -> dic
             "calibra_source": {"source": info["source"], "format": info["format"]}}
 
 
-def _reindex(table: pa.Table, new: int, start: int) -> pa.Table:
+# The columns LeRobot's loader needs on every frame, and their dtypes where a source lacks them.
+BOOKKEEPING = {"timestamp": "float32", "frame_index": "int64", "episode_index": "int64", "index": "int64",
+               "task_index": "int64"}
+
+
+def _reindex(table: pa.Table, new: int, start: int, task: int, fps: float) -> pa.Table:
+    """The episode renumbered ``new`` from global index ``start``; a bookkeeping column the source
+    lacks (some recorders write no index or task_index) is added: LeRobot's loader reads them."""
     n = table.num_rows
+    frames = table["frame_index"].to_numpy() if "frame_index" in table.column_names else np.arange(n)
     for name, values in (("episode_index", np.full(n, new, dtype=np.int64)),
-                         ("index", np.arange(start, start + n, dtype=np.int64))):
+                         ("index", np.arange(start, start + n, dtype=np.int64)),
+                         ("frame_index", np.arange(n, dtype=np.int64)),
+                         ("timestamp", (frames / fps).astype(np.float32)),
+                         ("task_index", np.full(n, task, dtype=np.int64))):
         if name in table.column_names:
-            i = table.column_names.index(name)
-            table = table.set_column(i, name, pa.array(values, table.schema.field(name).type))
+            if name in ("episode_index", "index"):
+                i = table.column_names.index(name)
+                table = table.set_column(i, name, pa.array(values, table.schema.field(name).type))
+        else:
+            table = table.append_column(name, pa.array(values))
     return table
 
 
@@ -260,11 +274,12 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
 def _write(root, tmp, source_info, version, source_version, frames, task_of, video_keys, ranges, tasks,
            video_offsets) -> dict:
     (tmp / "meta").mkdir(parents=True)
+    task_index = {text: i for i, text in tasks}
     chunks = source_info.get("chunks_size") or CHUNKS_SIZE
     episode_rows, stats, all_tables, videos_linked, start = [], [], [], 0, 0
     numeric = None
     for new, (old, table) in enumerate(frames):
-        table = _reindex(table, new, start)
+        table = _reindex(table, new, start, task_index.get(task_of.get(old), 0), float(source_info["fps"]))
         numeric = numeric or _numeric_features(source_info, table)
         ep_stats = {name: _stats(_values(table[name]), version == "v3.0") for name in numeric}
         stats.append(ep_stats)
@@ -316,6 +331,10 @@ def _write(root, tmp, source_info, version, source_version, frames, task_of, vid
     # LeRobot's loader needs a task for every frame: a source that records none gets one, said so.
     tasks = tasks or [(0, t) for t in sorted({t for t in task_of.values() if t})[:1]] or [(0, NO_TASK)]
     info = dict(source_info)
+    declared = dict(info.get("features") or {})
+    for name, dtype in BOOKKEEPING.items():
+        declared.setdefault(name, {"dtype": dtype, "shape": [1], "names": None})
+    info["features"] = declared
     info.update({"codebase_version": version, "total_episodes": len(episode_rows), "total_frames": start,
                  "total_tasks": len(tasks), "chunks_size": chunks, "splits": {"train": f"0:{len(episode_rows)}"}})
     if version == "v2.1":

@@ -125,6 +125,8 @@ def step_intervals(dialect: str, fps: float | None) -> Exported:
 def export(macros: dict[str, Macro], dialect: str, fps: float | None = None) -> list[Exported]:
     """The view, then every SQL metric, in ``dialect`` (a name sqlglot knows)."""
     try:
+        if not dialect.strip():
+            raise ValueError
         sqlglot.Dialect.get_or_raise(dialect)
     except ValueError:
         raise BadInput(dialect, f"is not a dialect sqlglot knows ({', '.join(sorted(_dialects()))})") from None

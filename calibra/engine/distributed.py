@@ -37,9 +37,7 @@ _remote = None
 def engine_of(name: str | None, address: str | None) -> RayEngine | None:
     """The engine asked for: None for the embedded one, a started RayEngine for ``ray``."""
     if name in (None, "embedded"):
-        if address:
-            raise BadInput(address, "--address goes with --engine ray")
-        return None
+        return None  # an address (CALIBRA_RAY_ADDRESS set for the cluster's jobs) applies to Ray only
     if name != "ray":
         raise BadInput(name, f"--engine is one of {', '.join(ENGINES)}")
     return RayEngine(address).start()

@@ -66,7 +66,8 @@ def smooth(x: np.ndarray, window: int, order: int = ORDER, skip=(), every_frame:
     that wrap at +-pi are unwrapped first, wrapped back after.
     """
     x = np.array(x, dtype=np.float64, copy=True)
-    if len(x) <= window:
+    window = min(window, (len(x) - 1) // 2 * 2 + 1)  # an episode shorter than the window: its longest odd span
+    if window <= order or len(x) < 3:
         return x, 0
     wrap = _wrapping(x)
     x[:, wrap] = np.unwrap(x[:, wrap], axis=0)

@@ -84,6 +84,7 @@ def cure_episode(e: EpisodeArrays, o: CureOptions, hz: float, grip_a, grip_s, ra
     rows = np.arange(len(t))  # which source frame each output frame is, while the grid is the source's
     if "smooth" in o.remedies:
         window = o.window or cure_steps.window_for(hz or entry["rate_before"] or 30.0, o.order)
+        entry["window"] = min(window, (len(t) - 1) // 2 * 2 + 1)  # an episode shorter than the window: all of it
         action, na = cure_steps.smooth(action, window, o.order, grip_a, o.smooth_every_frame, o.spike_mads, ranges[0])
         state, ns = cure_steps.smooth(state, window, o.order, grip_s, o.smooth_every_frame, o.spike_mads, ranges[1])
         for q in o.quat_dims:
@@ -105,6 +106,16 @@ def cure_episode(e: EpisodeArrays, o: CureOptions, hz: float, grip_a, grip_s, ra
         entry["remedies"].append("trim")
     entry.update(frames_after=len(t), rate_after=_measured_rate(t))
     return {"t": t, "action": action, "state": state, "entry": entry, "rows": rows}
+
+
+def _check_quaternions(ds: Dataset, arrays: list[EpisodeArrays], quat_dims: list[int]) -> None:
+    """Each --quat-dims block holds unit quaternions (else SLERP and renormalising would wreck it)."""
+    for q in quat_dims:
+        norms = np.concatenate([np.linalg.norm(e.action[:, q:q + 4], axis=1) for e in arrays if e.complete])
+        norms = norms[np.isfinite(norms)]
+        if norms.size and np.abs(np.median(norms) - 1) > 1e-2:
+            raise BadInput(ds.info["source"], f"--quat-dims {q}: action values {q}-{q + 3} are not unit quaternions "
+                                              f"(median norm {np.median(norms):.3g})")
 
 
 def _ranges(parts: list[np.ndarray]) -> np.ndarray | None:
@@ -129,9 +140,11 @@ def _write_lerobot(ds: Dataset, cured: dict, out: Path, grid_changed: bool) -> d
     lerobot = ds.info["format"] == "lerobot"
     action_key = ds.info["action_key"] if lerobot else "action"
     state_key = (ds.info["state_key"] if lerobot else "observation.state") if ds.info.get("state_dim") else None
-    media = [f["name"] for f in ds.info["features"] if f["kind"] in ("video", "image")]
+    media = sorted({f["name"] for f in ds.info["features"] if f["kind"] in ("video", "image")}
+                   | set(ds.info.get("image_columns") or []))
+    sources = (ds.info["action_key"], ds.info["state_key"])  # the source's names for action and state
     others = [f["name"] for f in ds.info["features"]
-              if f["name"] not in (action_key, state_key, *BOOKKEEPING) and f["kind"] not in ("video", "image")]
+              if f["name"] not in (*sources, *BOOKKEEPING) and f["name"] not in media]
 
     def transform(ep: int, table: pa.Table) -> pa.Table:
         c = cured[ep]
@@ -154,7 +167,10 @@ def _write_lerobot(ds: Dataset, cured: dict, out: Path, grid_changed: bool) -> d
 
     # A new grid (interpolation) no longer lines up with the videos, images and other columns;
     # on the source's grid only the videos whose files are not there go (LeRobot would fetch them).
-    if grid_changed:
+    if not lerobot:  # another format is exported from the steps view: action, state and the clock
+        dropped = {k: f"not carried over from {ds.info['format']} (the export holds action, state and the clock)"
+                   for k in (*media, *others)}
+    elif grid_changed:
         dropped = {k: "the new frame grid no longer lines up with it" for k in (*media, *others)}
     else:
         dropped = {k: "the source has no file of it for most episodes" for k in absent_features(ds)}
@@ -183,6 +199,7 @@ def cure(ds: Dataset, out, options: CureOptions | None = None, fmt: str = "lerob
         raise BadInput(ds.info["source"], "declares no control rate to resample at: pass --hz")
     grip_a, grip_s = list(ds.info.get("gripper_dims") or []), state_grippers(ds)
     arrays = list(episodes(ds))
+    _check_quaternions(ds, arrays, o.quat_dims)
     ranges = (_ranges([e.action for e in arrays if e.complete]), _ranges([e.state for e in arrays if e.complete]))
     cured, total = {}, len(arrays)
     for i, e in enumerate(arrays):

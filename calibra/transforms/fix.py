@@ -9,6 +9,7 @@ audits the output and counts, check by check, the findings before and after.
 
 import json
 import os
+import shutil
 import time
 from pathlib import Path
 
@@ -71,7 +72,7 @@ def _counts(report: dict) -> dict[str, int]:
 
 
 def plan(ds: Dataset, drop_episodes: list[int] | None, drop_flagged: str | None,
-         keep_missing_videos: bool) -> dict:
+         keep_missing_videos: bool, to_version: str | None = None) -> dict:
     """Which episodes stay, which go and why, and which video features are dropped."""
     if ds.info["format"] != "lerobot":
         raise BadInput(ds.info["source"], f"is {ds.info['format']}, not LeRobot: fix repairs LeRobot metadata "
@@ -90,6 +91,8 @@ def plan(ds: Dataset, drop_episodes: list[int] | None, drop_flagged: str | None,
     root = Path(ds.info["root"])
     info = json.loads((root / layout.INFO_PATH).read_text())
     version = "v3.0" if ds.info["format_version"] == "v3.0" else "v2.1"
+    if to_version not in (None, "v2.1", "v3.0"):
+        raise BadInput(to_version, "--to-version is v2.1 or v3.0")
     kept = [e for e in episodes if e not in dropped]
     absent = {} if keep_missing_videos else missing_videos(root, info, version, kept)
     # A feature most episodes lack goes; where most have it, the episodes without it go instead.
@@ -102,8 +105,9 @@ def plan(ds: Dataset, drop_episodes: list[int] | None, drop_flagged: str | None,
     if not kept:
         raise BadInput(ds.info["source"], f"fix would drop all {len(episodes)} episodes "
                                           f"({next(iter(dropped.values()))[0]}, ...): drop fewer")
-    return {"version": version, "kept": kept, "dropped": dict(sorted(dropped.items())),
-            "features_dropped": features_dropped, "features_declared": undeclared_features(ds, info), "info": info}
+    return {"version": version, "to_version": to_version or version, "kept": kept,
+            "dropped": dict(sorted(dropped.items())), "features_dropped": features_dropped,
+            "features_declared": undeclared_features(ds, info), "info": info}
 
 
 def _swap_in(root: Path, fixed: Path, backup: Path) -> None:
@@ -117,7 +121,8 @@ def _swap_in(root: Path, fixed: Path, backup: Path) -> None:
 
 
 def fix(ds: Dataset, out=None, drop_episodes: list[int] | None = None, drop_flagged: str | None = None,
-        in_place: bool = False, backup=None, keep_missing_videos: bool = False) -> dict:
+        in_place: bool = False, backup=None, keep_missing_videos: bool = False,
+        to_version: str | None = None) -> dict:
     """Write the repaired dataset to ``out`` (or over the source with ``in_place``, the original kept
     whole in ``backup``), audit it, and return what changed (what `calibra fix --json` prints)."""
     import calibra
@@ -130,20 +135,32 @@ def fix(ds: Dataset, out=None, drop_episodes: list[int] | None = None, drop_flag
         backup = Path(backup) if backup else root.with_name(f"{root.name}.calibra-backup-{stamp}")
         if backup.exists():
             raise BadInput(backup, "exists: choose another --backup")
+        if backup.resolve().is_relative_to(root.resolve()):
+            raise BadInput(backup, f"is inside the dataset {root}: the backup must sit outside it")
+        if not backup.parent.is_dir():
+            raise BadInput(backup, "has no parent folder to be written in")
     else:
         out = output.check_new(out)
-    steps = plan(ds, drop_episodes, drop_flagged, keep_missing_videos)
+    steps = plan(ds, drop_episodes, drop_flagged, keep_missing_videos, to_version)
     before = ds.audit()
     fixed = root if in_place else out
     features = {**steps["features_declared"], **{k: None for k in steps["features_dropped"]}}
     # The dataset and its manifest are written under a temporary name, then renamed (or swapped in).
     target = root.with_name(f".{root.name}.calibra-fix-{os.getpid()}") if in_place else None
     with output.building(target or out) as folder:
-        written = ds.export(steps["kept"], folder, steps["version"], features=features)
+        written = ds.export(steps["kept"], folder, steps["to_version"], features=features)
         manifest = _manifest(ds, steps, written, fixed, backup if in_place else None)
         ws.write_json(folder / MANIFEST, manifest)
     if in_place:
-        _swap_in(root, target, backup)
+        try:
+            _swap_in(root, target, backup)
+        except OSError as e:
+            shutil.rmtree(target, ignore_errors=True)
+            raise BadInput(backup, f"cannot take the original ({e.strerror}): choose a --backup on the same "
+                                   "file system, outside the dataset") from None
+        # The fixed copy lands under the source's workspace folder, whose catalog this process still
+        # holds open: DuckDB would hand back the old database for that path, with the old findings.
+        ds.close()
     with calibra.open(fixed, workspace=ds._workspace_root) as new:
         after = new.audit()
     counts_before, counts_after = _counts(before), _counts(after)

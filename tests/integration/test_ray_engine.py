@@ -84,12 +84,13 @@ def test_a_killed_worker_is_retried_and_the_result_is_the_same(make_dataset, tmp
 
 def test_bad_engine_input_is_one_line_and_exit_3(make_dataset, tmp_path, monkeypatch):
     root = str(make_dataset(n_episodes=3, seed=62))
-    cases = [(["--engine", "spark"], "--engine is one of embedded, ray"),
-             (["--address", "auto"], "--address goes with --engine ray")]
-    for args, message in cases:
-        result = CliRunner().invoke(app, ["audit", root, "--workspace", str(tmp_path / "ws"), *args])
-        assert result.exit_code == 3 and message in result.output, result.output
-        assert len(result.output.strip().splitlines()) == 1
+    result = CliRunner().invoke(app, ["audit", root, "--workspace", str(tmp_path / "ws"), "--engine", "spark"])
+    assert result.exit_code == 3 and "--engine is one of embedded, ray" in result.output, result.output
+    assert len(result.output.strip().splitlines()) == 1
+    # CALIBRA_RAY_ADDRESS set for a cluster's jobs does not stop an embedded audit
+    monkeypatch.setenv("CALIBRA_RAY_ADDRESS", "auto")
+    assert CliRunner().invoke(app, ["audit", root, "--workspace", str(tmp_path / "ws")]).exit_code in (0, 1, 2)
+    monkeypatch.delenv("CALIBRA_RAY_ADDRESS")
     ray.shutdown()  # a fresh driver: nothing started to fall back on
     try:
         result = CliRunner().invoke(app, ["audit", root, "--engine", "ray", "--address", "127.0.0.1:1",

@@ -167,6 +167,7 @@ def test_bad_input_is_one_line_and_exit_3(tmp_path):
     (no_action / "meta" / "info.json").write_text(json.dumps(info))
     cases = [
         ([root, "--out", tmp_path / "a", "--quat-dims", "2"], "--quat-dims 2: a quaternion needs dimensions 2-5"),
+        ([root, "--out", tmp_path / "a", "--quat-dims", "0"], "action values 0-3 are not unit quaternions"),
         ([root, "--out", taken], "exists and is not empty"),
         ([no_action, "--out", tmp_path / "b"], "has no action column"),
     ]

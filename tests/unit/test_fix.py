@@ -83,6 +83,7 @@ def test_in_place_keeps_the_original_whole_as_the_backup(make_dataset, tmp_path)
     backup = tmp_path / "backup"
     summary = _fix([root, "--in-place", "--backup", backup])
     assert summary["backup"] == str(backup) and summary["path"] == str(root)
+    assert summary["findings"] and all(f["after"] == 0 for f in summary["findings"])  # audited afresh
     assert {p.relative_to(backup): p.read_bytes() for p in backup.rglob("*") if p.is_file()} == original
     assert json.loads((root / "meta" / "info.json").read_text())["total_episodes"] == 4
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary folder left
@@ -104,6 +105,9 @@ def test_bad_input_is_one_line_and_exit_3(make_dataset, tmp_path):
         assert message in result.output and "Traceback" not in result.output
         assert len(result.output.strip().splitlines()) == 1
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    result = runner.invoke(app, ["fix", str(root), "--in-place", "--backup", str(root / "inside")])
+    assert result.exit_code == 3 and "the backup must sit outside it" in result.output
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
     usage = (["--in-place", "--out", str(tmp_path / "c")], [], ["--out", str(tmp_path / "d"), "--drop-flagged", "x"])
     for args in usage:
         result = runner.invoke(app, ["fix", str(root), *args])
@@ -124,3 +128,22 @@ def test_an_interrupted_fix_leaves_the_source_and_no_output(make_dataset, tmp_pa
         assert runner.invoke(app, ["fix", str(root), *args]).exit_code != 0
         assert {p.relative_to(root): p.read_bytes() for p in root.rglob("*") if p.is_file()} == original
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([root.name, "calibra_home"])
+
+
+def test_fix_adds_the_bookkeeping_columns_a_recorder_left_out(make_dataset, tmp_path):
+    root = make_dataset(n_episodes=3, seed=36)
+    for p in (root / "data").rglob("*.parquet"):
+        t = pq.read_table(p)
+        pq.write_table(t.drop_columns([c for c in ("index", "task_index") if c in t.column_names]), p)
+    info = json.loads((root / "meta" / "info.json").read_text())
+    for name in ("index", "task_index"):
+        info["features"].pop(name, None)
+    (root / "meta" / "info.json").write_text(json.dumps(info))
+    out = tmp_path / "fixed"
+    _fix([root, "--out", out, "--to-version", "v3.0"])
+    t = pq.read_table(next((out / "data").rglob("*.parquet")))
+    written = json.loads((out / "meta" / "info.json").read_text())
+    assert (t["index"].to_numpy() == np.arange(t.num_rows)).all()
+    assert set(t["task_index"].to_pylist()) <= set(range(written["total_tasks"]))
+    features = written["features"]
+    assert {"index", "task_index", "timestamp", "frame_index", "episode_index"} <= set(features)

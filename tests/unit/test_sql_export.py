@@ -51,7 +51,12 @@ def test_the_command_writes_json_and_files_and_refuses_bad_input(tmp_path):
     out = tmp_path / "metrics.sql"
     result = runner.invoke(app, ["sql", "--dialect", "trino", "--fps", "30", "--out", str(out)])
     assert result.exit_code == 0 and "not exportable to trino" in out.read_text()
+    both = tmp_path / "both.json"
+    result = runner.invoke(app, ["sql", "--json", "--out", str(both)])
+    assert result.exit_code == 0 and json.loads(both.read_text()) == json.loads(result.stdout)
     for args, message in ((["--dialect", "nope"], "is not a dialect sqlglot knows"),
+                          (["--dialect", ""], "is not a dialect sqlglot knows"),
+                          (["--out", str(tmp_path)], "is a folder"),
                           (["--metric", "ldlj"], "is not a SQL metric")):
         result = runner.invoke(app, ["sql", *args])
         assert result.exit_code == 3 and message in result.output and len(result.output.strip().splitlines()) == 1
