@@ -61,6 +61,7 @@ class Materialisation:
     reused_episodes: int = 0
     dropped_episodes: int = 0
     passes: int = 0
+    engine: str = "embedded"  # or "ray": where the per-episode passes ran
 
     def as_dict(self) -> dict:
         return {**self.__dict__, "reasons": dict(self.reasons)}
@@ -291,7 +292,7 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
     """
     import polars as pl  # imported on use: the warm path never materialises
 
-    report = Materialisation()
+    report = Materialisation(engine="ray" if engine is not None else "embedded")
     episodes = pl.from_arrow(pq.read_table(folder / ws.EPISODES_PARQUET,
                                            columns=["episode_index", "source_key", "n_frames"]))
     current = episodes.select("episode_index", pl.col("source_key").alias(SOURCE_KEY))
