@@ -100,9 +100,8 @@ def _is_image_column(field: pa.Field) -> bool:
     return pa.types.is_struct(t) and any(t.field(i).name == "bytes" for i in range(t.num_fields))
 
 
-def _read_footers(root: Path) -> tuple[dict[Path, pa.Schema], dict[Path, str]]:
-    """Every file under data/: the schema of each readable Parquet file, the error of the rest."""
-    files = sorted(p for p in (root / layout.DATA_DIR).rglob("*") if p.is_file() and not p.name.startswith("."))
+def read_schemas(files: list[Path]) -> list[tuple[pa.Schema | None, str | None]]:
+    """Each file's schema, or the error reading it (a map step: the engine may run it on shards)."""
 
     def read(p: Path):
         try:
@@ -112,7 +111,24 @@ def _read_footers(root: Path) -> tuple[dict[Path, pa.Schema], dict[Path, str]]:
         except Exception as exc:  # pyarrow raises several kinds for a damaged file
             return None, str(exc)
 
-    results = [read(p) for p in files]  # one after another: threads were slower (measured 5x)
+    return [read(p) for p in files]  # one after another: threads were slower (measured 5x)
+
+
+def _sequential(function, shards: list[list]) -> list:
+    return [function(shard) for shard in shards]
+
+
+def _mapped(mapper, function, items: list) -> list:
+    """``function`` over ``items`` cut into the mapper's shards, the results joined in order."""
+    shards = mapper.file_shards(items) if mapper is not None else [items]
+    return [r for part in (mapper.map(function, shards) if mapper is not None else _sequential(function, shards))
+            for r in part]
+
+
+def _read_footers(root: Path, mapper=None) -> tuple[dict[Path, pa.Schema], dict[Path, str]]:
+    """Every file under data/: the schema of each readable Parquet file, the error of the rest."""
+    files = sorted(p for p in (root / layout.DATA_DIR).rglob("*") if p.is_file() and not p.name.startswith("."))
+    results = _mapped(mapper, read_schemas, files)
     schemas = {p: s for p, (s, _) in zip(files, results, strict=True) if s is not None}
     errors = {p: e for p, (_, e) in zip(files, results, strict=True) if e is not None}
     return schemas, errors
@@ -223,8 +239,15 @@ def _fixed_width(schemas, key: str) -> int | None:
     return widths.pop() if len(widths) == 1 else None
 
 
+def frames_query(sql: str, files: list[Path]) -> list[tuple]:
+    """The episode-frames query over some files (a map step: the engine may run it on shards)."""
+    con = duckdb.connect()
+    con.execute("SET enable_progress_bar = false")  # a long landing query must not draw on stdout
+    return con.execute(sql, {"files": [str(f) for f in files]}).fetchall()
+
+
 def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action_key: str,
-                    state_key: str | None, union_by_name: bool):
+                    state_key: str | None, union_by_name: bool, mapper=None):
     """One row per (episode, file): frame counts, time span and vector widths, read from the data."""
 
     def width(agg: str, key: str | None) -> str:
@@ -241,14 +264,15 @@ def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action
         has_index=all("index" in s.names for s in schemas),
         union_by_name="true" if union_by_name else "false",
     )
-    con = duckdb.connect()
-    con.execute("SET enable_progress_bar = false")  # a long landing query must not draw on stdout
-    return con.execute(sql, {"files": [str(f) for f in files]}).fetchall()
+    # One row per (episode, file): rows of shards of files are the rows of all files, re-sorted.
+    rows = _mapped(mapper, lambda shard: frames_query(sql, shard), files) if mapper else frames_query(sql, files)
+    return sorted(rows, key=lambda r: (r[0], r[1]))
 
 
 def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str | None = None,
-         state_key: str | None = None, on_step=None) -> Landing:
-    """Describe a local LeRobot folder as a Landing (nothing is written to ``steps_dir``)."""
+         state_key: str | None = None, on_step=None, mapper=None) -> Landing:
+    """Describe a local LeRobot folder as a Landing (nothing is written to ``steps_dir``). A
+    ``mapper`` (the Ray engine's) runs the per-file work, footers and frame counts, on shards of files."""
     root = Path(root)
     info = _read_info(root)
     findings: list[Finding] = []
@@ -266,7 +290,7 @@ def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str
     features = _features(info)
 
     declared_keys = {f.name for f in features}
-    all_schemas, errors = _read_footers(root)
+    all_schemas, errors = _read_footers(root, mapper)
     framed = [s for s in all_schemas.values() if "episode_index" in s.names]
     if not framed:
         raise BadInput(root / layout.DATA_DIR, "holds no readable Parquet file with an episode_index column")
@@ -303,7 +327,7 @@ def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str
     union_by_name = len({s.to_string(show_schema_metadata=False) for s in schemas.values()}) > 1
 
     try:
-        rows = _episode_frames(files, schemas.values(), fps, has_ts, action, state, union_by_name)
+        rows = _episode_frames(files, schemas.values(), fps, has_ts, action, state, union_by_name, mapper)
     except duckdb.Error as exc:
         raise BadInput(root / layout.DATA_DIR, f"data files cannot be read together ({exc})") from None
 

@@ -1,5 +1,6 @@
 """Picks the adapter for a source. Built-in adapters register exactly as a plugin would."""
 
+import inspect
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,13 +22,17 @@ class Resolved:
     def fingerprint(self) -> str:
         return self.adapter.fingerprint(self.root) + (self.revision or "")
 
-    def land(self, steps_dir: Path, action_key=None, state_key=None, on_step=None, **options) -> Landing:
-        """Land with the adapter; ``options`` are its format-specific ones (None values are unset)."""
+    def land(self, steps_dir: Path, action_key=None, state_key=None, on_step=None, mapper=None,
+             **options) -> Landing:
+        """Land with the adapter; ``options`` are its format-specific ones (None values are unset).
+        ``mapper`` (the Ray engine) goes to an adapter that can shard its per-file work (LeRobot's)."""
         given = {k: v for k, v in options.items() if v is not None}
         foreign = sorted(set(given) - set(self.adapter.OPTIONS))
         if foreign:
             flags = ", ".join("--" + k.replace("_", "-") for k in foreign)
             raise BadInput(self.source, f"is a {self.adapter.NAME} source: {flags} does not apply to it")
+        if mapper is not None and "mapper" in inspect.signature(self.adapter.land).parameters:
+            given["mapper"] = mapper
         landing = self.adapter.land(self.root, self.source, steps_dir=steps_dir, action_key=action_key,
                                     state_key=state_key, on_step=on_step, **given)
         landing.revision = self.revision

@@ -47,6 +47,7 @@ def engine_of(name: str | None, address: str | None) -> RayEngine | None:
 class RayEngine:
     address: str | None = None  # None: a local Ray (this machine's cores); "auto" or ray://host:port
     shards: int | None = None  # tasks per pass; default from the cluster's CPUs and the frames
+    files_per_task: int = 500  # landing: footers and frame counts of this many files to a task
     tasks: list[dict] = field(default_factory=list)  # every task run: episodes, seconds, the worker's peak memory
     pass_seconds: list[float] = field(default_factory=list)  # each pass's wall time on the cluster
 
@@ -68,6 +69,20 @@ class RayEngine:
         if _remote is None:
             _remote = ray.remote(max_retries=3, retry_exceptions=False)(run_shard)
         return self
+
+    def file_shards(self, items: list) -> list[list]:
+        """Landing's per-file work cut into tasks of ``files_per_task`` files, in order."""
+        step = max(1, self.files_per_task)
+        return [items[i:i + step] for i in range(0, len(items), step)] or [[]]
+
+    def map(self, function, shards: list[list]) -> list:
+        """``function`` on each shard as a Ray task (here, where there is only one), results in order."""
+        import ray
+
+        if len(shards) <= 1:
+            return [function(shard) for shard in shards]
+        task = ray.remote(max_retries=3, retry_exceptions=False)(function)
+        return ray.get([task.remote(shard) for shard in shards])
 
     @staticmethod
     def cpus() -> int:

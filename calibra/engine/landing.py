@@ -154,7 +154,7 @@ def _swap_steps(folder: Path, staging: Path, landing: Landing) -> None:
 
 def land(source: str, workspace=None, action_key: str | None = None, state_key: str | None = None,
          on_step=None, gripper_dims=None, sigma_limit: float | None = None,
-         source_options: dict | None = None) -> Landed:
+         source_options: dict | None = None, mapper=None) -> Landed:
     """Land ``source`` (or reuse its landing) and return its workspace folder and dataset.json.
 
     Args:
@@ -166,6 +166,7 @@ def land(source: str, workspace=None, action_key: str | None = None, state_key: 
         sigma_limit: the jerk-spike threshold in MADs (default 5).
         source_options: ``format`` to force an adapter, and that adapter's own options (``fps``,
             ``obs_key_pos``, ``state_topic``, …); None values are unset.
+        mapper: the Ray engine, to run an adapter's per-file work on shards of files.
     """
     source_options = {k: v for k, v in (source_options or {}).items() if v is not None}
     check_options(source, source_options, gripper_dims, sigma_limit)
@@ -194,7 +195,7 @@ def land(source: str, workspace=None, action_key: str | None = None, state_key: 
     adapter_options = {k: v for k, v in source_options.items() if k != "format"}
     try:
         landing = resolved.land(steps_dir=staging, action_key=options["action_key"],
-                                state_key=options["state_key"], on_step=on_step, **adapter_options)
+                                state_key=options["state_key"], on_step=on_step, mapper=mapper, **adapter_options)
         _check_gripper_dims(source, landing, options["gripper_dims"])
         # From here the old landing is no longer valid: without dataset.json nothing reuses it.
         info_path.unlink(missing_ok=True)

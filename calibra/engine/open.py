@@ -54,7 +54,7 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         engine: a started RayEngine to run the per-episode passes as Ray tasks (None: here).
     """
     landed = landing.land(source, workspace, action_key, state_key, on_step, gripper_dims, sigma_limit,
-                          source_options)
+                          source_options, mapper=engine)
     registry = macros.scan(macro_dir)
     folder, info = landed.folder, landed.info
     if landed.reused and _up_to_date(folder, info, registry):
