@@ -196,10 +196,50 @@ def _check_file_totals(files: list[Path], episodes: list[_Episode], lengths: dic
                                     f"{rel}: demo numbering skips {len(missing)} key(s): {shown}", file=rel))
 
 
+def read_episodes(jobs: list[tuple]) -> list[tuple]:
+    """A map step (the engine may run it on shards of demos): each job (episode, index, rel, keys)
+    read into ("ok", record, features, images, chosen) with what it found of the file's layout, or
+    ("unreadable", message) for an OSError, or ("bad", path, message) for a demo calibra cannot use."""
+    h5py = _h5py()
+    out = []
+    for ep, index, rel, action_key, state_key, obs_key_pos, obs_key_quat in jobs:
+        features, images, chosen = {}, set(), {}
+        try:
+            record = _read_episode(ep, index, rel, h5py, action_key, state_key, obs_key_pos, obs_key_quat,
+                                   features, images, chosen)
+        except OSError as exc:
+            out.append(("unreadable", str(exc)))
+            continue
+        except BadInput as exc:
+            out.append(("bad", str(exc.path), exc.problem))
+            continue
+        out.append(("ok", record, features, images, chosen))
+    return out
+
+
+def _read_all(jobs: list[tuple], mapper, on_step):
+    """Every job's outcome in order: here, or on the mapper's shards (one shard's results at a time)."""
+    shards = mapper.file_shards(jobs) if mapper is not None else [jobs]
+    if len(shards) <= 1:  # one shard: no task is worth its start
+        for i, job in enumerate(jobs):
+            if on_step:
+                on_step(f"landing {job[0].file.name}", done=i, total=len(jobs))
+            yield job, read_episodes([job])[0]
+        return
+    done = 0
+    for shard, outcomes in zip(shards, mapper.imap(read_episodes, shards), strict=True):
+        done += len(shard)
+        if on_step:
+            on_step("landing demos", done=done, total=len(jobs))
+        yield from zip(shard, outcomes, strict=True)
+
+
 def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None, state_key: str | None = None,
          fps: float | None = None, obs_key_pos: str | None = None, obs_key_quat: str | None = None,
-         on_step=None):
-    """Stream an HDF5 file or folder into ``steps_dir``; raise BadInput when it cannot be used."""
+         on_step=None, mapper=None):
+    """Stream an HDF5 file or folder into ``steps_dir``; raise BadInput when it cannot be used. A
+    ``mapper`` (the Ray engine's) reads shards of demos as tasks; the episodes are written here, in
+    order, so the numbering and the files are the same as without it."""
     h5py = _h5py()
     root = Path(root)
     files = _files(root)
@@ -221,18 +261,21 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
     lengths: dict = {}
     chosen: dict[str, str | None] = {}
     failed = 0
-    for i, ep in enumerate(episodes):
-        if on_step:
-            on_step(f"landing {ep.file.name}", done=i, total=len(episodes))
-        index = ep.number if use_numbers else i
-        rel = str(ep.file.relative_to(base))
-        try:
-            record = _read_episode(ep, index, rel, h5py, action_key, state_key, obs_key_pos, obs_key_quat,
-                                   features, images, chosen)
-        except OSError as exc:
-            findings.append(Finding("unreadable_episode", CRITICAL, f"{rel}:{ep.group} cannot be read ({exc})",
+    jobs = [(ep, ep.number if use_numbers else i, str(ep.file.relative_to(base)), action_key, state_key,
+             obs_key_pos, obs_key_quat) for i, ep in enumerate(episodes)]
+    for (ep, index, rel, *_), outcome in _read_all(jobs, mapper, on_step):
+        if outcome[0] == "unreadable":
+            findings.append(Finding("unreadable_episode", CRITICAL, f"{rel}:{ep.group} cannot be read ({outcome[1]})",
                                     scope="episode", episode_index=index, file=rel))
             continue
+        if outcome[0] == "bad":
+            raise BadInput(outcome[1], outcome[2])
+        _, record, found_features, found_images, found_chosen = outcome
+        for name, feature in found_features.items():  # the first demo to name a feature describes it
+            features.setdefault(name, feature)
+        images.update(found_images)
+        for role, name in found_chosen.items():
+            chosen.setdefault(role, name)
         lengths[(ep.file, ep.group)] = len(record.action)
         failed += record.success is False
         if record.declared_length is not None and record.declared_length != len(record.action):

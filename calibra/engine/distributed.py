@@ -47,7 +47,7 @@ def engine_of(name: str | None, address: str | None) -> RayEngine | None:
 class RayEngine:
     address: str | None = None  # None: a local Ray (this machine's cores); "auto" or ray://host:port
     shards: int | None = None  # tasks per pass; default from the cluster's CPUs and the frames
-    files_per_task: int = 500  # landing: footers and frame counts of this many files to a task
+    files_per_task: int = 500  # landing: footers and frame counts of this many files (or HDF5 demos) to a task
     tasks: list[dict] = field(default_factory=list)  # every task run: episodes, seconds, the worker's peak memory
     pass_seconds: list[float] = field(default_factory=list)  # each pass's wall time on the cluster
 
@@ -74,6 +74,16 @@ class RayEngine:
         """Landing's per-file work cut into tasks of ``files_per_task`` files, in order."""
         step = max(1, self.files_per_task)
         return [items[i:i + step] for i in range(0, len(items), step)] or [[]]
+
+    def imap(self, function, shards: list[list]):
+        """``function`` on each shard as a Ray task, the results yielded in order as they are needed
+        (the driver holds one shard's results at a time)."""
+        import ray
+
+        task = ray.remote(max_retries=3, retry_exceptions=False)(function)
+        refs = [task.remote(shard) for shard in shards]
+        for ref in refs:
+            yield ray.get(ref)
 
     def map(self, function, shards: list[list]) -> list:
         """``function`` on each shard as a Ray task (here, where there is only one), results in order."""

@@ -1,6 +1,6 @@
 """--engine ray on a local Ray (2 CPUs): on every real dataset in ../shared/data, the per-episode
-and dataset tables equal the embedded engine's; LeRobot landing on shards of files is the same
-landing; a worker killed mid-run is retried and the result is still the same, with nothing
+and dataset tables equal the embedded engine's; landing on shards (LeRobot files, HDF5 demos) is
+the same landing; a worker killed mid-run is retried and the result is still the same, with nothing
 half-written left; without Ray or without a reachable cluster, one line and exit 3."""
 
 import importlib.util
@@ -106,15 +106,18 @@ def test_bad_engine_input_is_one_line_and_exit_3(make_dataset, tmp_path, monkeyp
         reloaded.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
 
 
-@pytest.mark.parametrize("folder", ["lerobot_v21_unitree_g1_inspire", "lerobot_v30_lingzu_bimanual_open50",
-                                    "lerobot_v21_so101_bimanual_cloth"])
-def test_lerobot_landing_on_shards_of_files_is_the_same_landing(folder, tmp_path):
+SHARDED = ["lerobot_v21_unitree_g1_inspire", "lerobot_v30_lingzu_bimanual_open50", "lerobot_v21_so101_bimanual_cloth",
+           "isaaclab_hdf5_indy7_reach/datasets/dataset.hdf5", "isaaclab_hdf5_franka_stack_cube/datasets"]
+
+
+@pytest.mark.parametrize("folder", SHARDED)
+def test_landing_on_shards_is_the_same_landing(folder, tmp_path):
     import calibra
 
     source = shared_path(folder)
     with calibra.open(source, workspace=tmp_path / "embedded") as ds:
         want = [ds.sql(f"SELECT * FROM {view} ORDER BY ALL").to_arrow() for view in ("episodes", "findings")]
-    engine = distributed.RayEngine(files_per_task=7).start()  # footers and frame counts as tasks of 7 files
+    engine = distributed.RayEngine(files_per_task=7).start()  # LeRobot files or HDF5 demos, 7 to a task
     with calibra.open(source, workspace=tmp_path / "ray", engine=engine) as ds:
         got = [ds.sql(f"SELECT * FROM {view} ORDER BY ALL").to_arrow() for view in ("episodes", "findings")]
     assert all(a.equals(b) for a, b in zip(want, got, strict=True))
