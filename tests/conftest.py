@@ -3,6 +3,7 @@
 Real-data tests read ../shared/data (see its README) and skip, saying why, when it is absent.
 """
 
+import importlib.util
 import os
 from pathlib import Path
 
@@ -12,6 +13,15 @@ from calibra.synth import simulate_dataset, write_lerobot_v21
 
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 NO_SHARED_DATA = f"real datasets not found at {SHARED_DATA} (the shared/ folder beside the repository)"
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+
+
+def experiment(name: str):
+    """The script experiments/<name>.py as a module, so a test runs the experiment's own code."""
+    spec = importlib.util.spec_from_file_location(name, EXPERIMENTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 # Named dummy shapes for generated datasets.
 DUMMY_EPISODES = 12

@@ -4,26 +4,17 @@ interval, at least half of the added jerk spikes go, and no metric the corruptio
 pushed out; on the clean sets calibra certifies, BC trained on the cured data does no harm.
 experiments/cure_proof.py runs the same and prints the figures."""
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 
 from calibra.synth.corrupt import Corruption
-from tests.conftest import shared_path
+from tests.conftest import experiment, shared_path
 
 pytestmark = pytest.mark.integration
 
 
-def _proof_module():
-    path = Path(__file__).resolve().parents[2] / "experiments" / "cure_proof.py"
-    spec = importlib.util.spec_from_file_location("cure_proof", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-PROOF = _proof_module()
+PROOF = experiment("cure_proof")
 CORRUPTION = Corruption(drop_frames=0.1, inject_spikes=0.02, add_jitter_ms=3.0, seed=0)
 
 

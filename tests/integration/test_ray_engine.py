@@ -3,7 +3,6 @@ and dataset tables equal the embedded engine's; landing on shards (LeRobot files
 the same landing; a worker killed mid-run is retried and the result is still the same, with nothing
 half-written left; without Ray or without a reachable cluster, one line and exit 3."""
 
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -13,24 +12,16 @@ from typer.testing import CliRunner
 
 from calibra.cli.main import app
 from calibra.engine import distributed
-from tests.conftest import NO_SHARED_DATA, SHARED_DATA, shared_path
+from tests.conftest import NO_SHARED_DATA, SHARED_DATA, experiment, shared_path
 
 pytestmark = pytest.mark.integration
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'calibra-robotics[ray]'; the dev extra "
                                         "and .ci/run install it)")
 
 
-def _references_module():
-    path = Path(__file__).resolve().parents[2] / "experiments" / "make_references.py"
-    spec = importlib.util.spec_from_file_location("make_references", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 # Every real dataset, read as the shipped reference profiles read it (options included).
 REAL = {folder: (options, inside[0] if inside else None)
-        for folder, (_, options, _, *inside) in _references_module().DATASETS.items()}
+        for folder, (_, options, _, *inside) in experiment("make_references").DATASETS.items()}
 TABLES = ("episode_metrics.parquet", "dataset_metrics.parquet", "episodes.parquet")
 
 

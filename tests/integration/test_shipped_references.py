@@ -1,31 +1,21 @@
 """The shipped reference profiles: one per dataset in ../shared/data, each what `calibra profile`
 makes of that dataset today (so a changed metric cannot leave stale references behind)."""
 
-import importlib.util
 import json
 import math
-from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
 from calibra.cli.main import app
 from calibra.reports import references
-from tests.conftest import NO_SHARED_DATA, SHARED_DATA
+from tests.conftest import NO_SHARED_DATA, SHARED_DATA, experiment
 
 pytestmark = pytest.mark.integration
 
 
-def _made_by():
-    """experiments/make_references.py's table: each profile's source, options and control mode."""
-    path = Path(__file__).resolve().parents[2] / "experiments" / "make_references.py"
-    spec = importlib.util.spec_from_file_location("make_references", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.DATASETS
-
-
-MADE_BY = _made_by()
+# experiments/make_references.py's table: each profile's source, options and control mode.
+MADE_BY = experiment("make_references").DATASETS
 
 
 def _datasets():

@@ -3,7 +3,6 @@
 the severity and the component meant for the change moves most (experiments/sim2real_sweep.py
 runs the same on four datasets)."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -11,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from calibra.cli.main import app
-from tests.conftest import SHARED_DATA, shared_path
+from tests.conftest import SHARED_DATA, experiment, shared_path
 
 pytestmark = pytest.mark.integration
 FRANKA = "isaaclab_hdf5_franka_stack_cube/datasets"
@@ -53,15 +52,7 @@ def test_transfer_between_embodiments(source, target, levels):
         assert r["matching"]["by"] == "name" and len(r["matching"]["shared"]) == 6
 
 
-def _sweep_module():
-    path = Path(__file__).resolve().parents[2] / "experiments" / "sim2real_sweep.py"
-    spec = importlib.util.spec_from_file_location("sim2real_sweep", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-SWEEP = _sweep_module()
+SWEEP = experiment("sim2real_sweep")
 
 
 @pytest.mark.parametrize("dataset", [f"{FRANKA}/dataset.hdf5", "lerobot_v30_piper_act_grape"])

@@ -1,13 +1,11 @@
 """experiments/ stays runnable: every script answers --help, and the ablation table is computed right."""
 
-import importlib.util
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
+from tests.conftest import EXPERIMENTS, experiment
 
 
 @pytest.mark.parametrize("script", sorted(p.name for p in EXPERIMENTS.glob("*.py") if not p.name.startswith("_")))
@@ -18,10 +16,7 @@ def test_every_experiment_answers_help(script):
 
 
 def _aggregate():
-    spec = importlib.util.spec_from_file_location("aggregate_ablation", EXPERIMENTS / "aggregate_ablation.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return experiment("aggregate_ablation")
 
 
 def test_the_ablation_table_counts_wins_ties_and_losses():
