@@ -32,6 +32,14 @@ def parse(items: list[str] | None, flag: str) -> dict:
     return out
 
 
+def print_steps_and_notes(result: dict) -> None:
+    """A two-dataset report's numbered recommendations, then its notes."""
+    for i, step in enumerate(result["recommendations"], 1):
+        common.out.print(f"  {i}. {step}", highlight=False)
+    for note in result["notes"]:
+        common.out.print(f"[yellow]note:[/] {note}", highlight=False)
+
+
 @contextmanager
 def opened_pair(first: str, second: str, options_first: dict, options_second: dict, workspace, quiet: bool,
                 sides: tuple[str, str]):

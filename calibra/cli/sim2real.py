@@ -40,10 +40,7 @@ def _print(r: dict) -> None:
     if dyn.get("ratio") is not None:
         common.out.print(f"dynamics: a linear next-state model fitted on sim errs {dyn['ratio']:.3g}x as much on "
                          "held-out real episodes as on held-out sim ones", highlight=False)
-    for i, step in enumerate(r["recommendations"], 1):
-        common.out.print(f"  {i}. {step}", highlight=False)
-    for note in r["notes"]:
-        common.out.print(f"[yellow]note:[/] {note}", highlight=False)
+    pair.print_steps_and_notes(r)
 
 
 @common.handle_errors

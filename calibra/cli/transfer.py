@@ -45,8 +45,5 @@ def transfer(
         for name, d in result["dimensions"].items():
             t.add_row(name, f"[{STYLE.get(d['level'], '')}]{d['level']}[/]", d["why"])
         common.out.print(t)
-        for i, step in enumerate(result["recommendations"], 1):
-            common.out.print(f"  {i}. {step}", highlight=False)
-        for note in result["notes"]:
-            common.out.print(f"[yellow]note:[/] {note}", highlight=False)
+        pair.print_steps_and_notes(result)
     raise typer.Exit(result["exit_code"])
