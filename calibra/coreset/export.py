@@ -212,13 +212,15 @@ def video_ranges(root: Path) -> dict[int, dict]:
     return out
 
 
-def check_destination(out, version: str | None) -> None:
-    """An export's folder and version, checked before any work: a new or empty folder, a known version."""
+def check_destination(out, version: str | None, flag: str = "--export folder") -> Path:
+    """An export's folder and version, checked before any work: a new or empty folder, a known
+    version. ``flag`` is the option that named the folder, for the message."""
     if version is not None and version not in VERSIONS:
         raise BadInput(version, f"is not an export version ({', '.join(VERSIONS)})")
     out = Path(out)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise BadInput(out, "exists and is not empty (or not a folder): choose another --export folder")
+        raise BadInput(out, f"exists and is not empty (or not a folder): choose another {flag}")
+    return out
 
 
 def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None = None, transform=None,

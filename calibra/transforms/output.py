@@ -6,16 +6,22 @@ import shutil
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
+
+from calibra.coreset.export import check_destination
 from calibra.engine import workspace as ws
-from calibra.errors import BadInput
 
 
 def check_new(out: Path) -> Path:
     """``out`` as a Path, refused (exit 3) where it exists and is not an empty folder."""
-    out = Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise BadInput(out, "exists and is not empty: choose another --out")
-    return out
+    return check_destination(out, None, "--out")
+
+
+def write_npz(folder: Path, episodes: dict[int, dict[str, np.ndarray]]) -> None:
+    """One ``episode_NNNNNN.npz`` per episode in a new ``folder``, each holding that episode's arrays."""
+    folder.mkdir()
+    for episode, arrays in episodes.items():
+        np.savez(folder / f"episode_{episode:06d}.npz", **arrays)
 
 
 @contextmanager
