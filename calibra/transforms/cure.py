@@ -41,6 +41,11 @@ def robust_scale(v: np.ndarray) -> float:
     return float(mad if mad > 0 else 1.2533 * deviation.mean())
 
 
+def fitted_window(window: int, n: int) -> int:
+    """The window used on an episode of ``n`` frames: its longest odd span where it is shorter."""
+    return min(window, (n - 1) // 2 * 2 + 1)
+
+
 def _wrapping(x: np.ndarray) -> np.ndarray:
     """The dimensions that look like angles wrapping at +-pi: within [-pi, pi], jumping by more than pi."""
     if len(x) < 2:
@@ -66,7 +71,7 @@ def smooth(x: np.ndarray, window: int, order: int = ORDER, skip=(), every_frame:
     that wrap at +-pi are unwrapped first, wrapped back after.
     """
     x = np.array(x, dtype=np.float64, copy=True)
-    window = min(window, (len(x) - 1) // 2 * 2 + 1)  # an episode shorter than the window: its longest odd span
+    window = fitted_window(window, len(x))
     if window <= order or len(x) < 3:
         return x, 0
     wrap = _wrapping(x)

@@ -84,7 +84,7 @@ def cure_episode(e: EpisodeArrays, o: CureOptions, hz: float, grip_a, grip_s, ra
     rows = np.arange(len(t))  # which source frame each output frame is, while the grid is the source's
     if "smooth" in o.remedies:
         window = o.window or cure_steps.window_for(hz or entry["rate_before"] or 30.0, o.order)
-        entry["window"] = min(window, (len(t) - 1) // 2 * 2 + 1)  # an episode shorter than the window: all of it
+        entry["window"] = cure_steps.fitted_window(window, len(t))
         action, na = cure_steps.smooth(action, window, o.order, grip_a, o.smooth_every_frame, o.spike_mads, ranges[0])
         state, ns = cure_steps.smooth(state, window, o.order, grip_s, o.smooth_every_frame, o.spike_mads, ranges[1])
         for q in o.quat_dims:
@@ -180,12 +180,6 @@ def _write_lerobot(ds: Dataset, cured: dict, out: Path, grid_changed: bool) -> d
     return {**written, "features_dropped": dropped}
 
 
-def _write_npz(cured: dict, folder: Path) -> None:
-    folder.mkdir()
-    for ep, c in cured.items():
-        np.savez(folder / f"episode_{ep:06d}.npz", actions=c["action"], states=c["state"], timestamps=c["t"])
-
-
 def cure(ds: Dataset, out, options: CureOptions | None = None, fmt: str = "lerobot", on_episode=None) -> dict:
     """Cure every episode of ``ds`` into ``out``; return the manifest (cure_manifest.json).
     ``on_episode(done, total)`` reports progress."""
@@ -209,14 +203,20 @@ def cure(ds: Dataset, out, options: CureOptions | None = None, fmt: str = "lerob
             on_episode(i + 1, total)
     grid_changed = any(c["rows"] is None for c in cured.values())
     with output.building(out) as folder:
-        written = _write_lerobot(ds, cured, folder, grid_changed) if fmt == "lerobot" else _write_npz(cured, folder)
-        manifest = _manifest(ds, o, fmt, cured, written, grid_changed)
+        written = None
+        if fmt == "lerobot":
+            written = _write_lerobot(ds, cured, folder, grid_changed)
+        else:
+            output.write_npz(folder, {ep: {"actions": c["action"], "states": c["state"], "timestamps": c["t"]}
+                                      for ep, c in cured.items()})
+        manifest = _manifest(ds, o, fmt, cured, written, grid_changed, (grip_a, grip_s))
         ws.write_json(folder / MANIFEST, manifest)
     return manifest
 
 
-def _manifest(ds: Dataset, o: CureOptions, fmt: str, cured: dict, written: dict | None, grid_changed: bool) -> dict:
-    grip_a, grip_s = list(ds.info.get("gripper_dims") or []), state_grippers(ds)
+def _manifest(ds: Dataset, o: CureOptions, fmt: str, cured: dict, written: dict | None, grid_changed: bool,
+              grippers: tuple[list[int], list[int]]) -> dict:
+    grip_a, grip_s = grippers
     entries = {str(ep): c["entry"] for ep, c in cured.items()}
     manifest = {
         "source": ds.info["source"], "format": fmt, "options": asdict(o),

@@ -105,7 +105,7 @@ def plan(ds: Dataset, drop_episodes: list[int] | None, drop_flagged: str | None,
     if not kept:
         raise BadInput(ds.info["source"], f"fix would drop all {len(episodes)} episodes "
                                           f"({next(iter(dropped.values()))[0]}, ...): drop fewer")
-    return {"version": version, "to_version": to_version or version, "kept": kept,
+    return {"to_version": to_version or version, "kept": kept,
             "dropped": dict(sorted(dropped.items())), "features_dropped": features_dropped,
             "features_declared": undeclared_features(ds, info), "info": info}
 

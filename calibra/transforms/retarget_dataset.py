@@ -64,12 +64,6 @@ def convert(ds: Dataset, role: str, order: str, carried: list[int], pad: bool) -
     return converted, drifts, skipped
 
 
-def _write_npz(converted: dict, folder: Path) -> None:
-    folder.mkdir()
-    for e, arrays in converted.items():
-        np.savez(folder / f"episode_{e:06d}.npz", **arrays)
-
-
 def _write_lerobot(ds: Dataset, converted: dict, out: Path, names: list[str]) -> dict:
     def transform(ep: int, table: pa.Table) -> pa.Table:
         rows = converted[ep]["actions"]
@@ -104,7 +98,11 @@ def retarget(ds: Dataset, out, role: str = "action", order: str | None = None, p
         raise BadInput(ds.info["source"], f"no episode could be converted ({skipped[:3]})")
     names = DELTA_NAMES + [f"gripper[{d}]" for d in gripper_dims]
     with output.building(out) as folder:
-        written = _write_lerobot(ds, converted, folder, names) if fmt == "lerobot" else _write_npz(converted, folder)
+        written = None
+        if fmt == "lerobot":
+            written = _write_lerobot(ds, converted, folder, names)
+        else:
+            output.write_npz(folder, converted)
         manifest = _manifest(ds, role, order, names, pad, fmt, converted, drifts, skipped)
         ws.write_json(folder / MANIFEST, manifest)
     if written:
