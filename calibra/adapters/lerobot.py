@@ -5,6 +5,7 @@ renamed. Landing reads only the footers, the episode_index / frame_index / times
 the widths of action and state, and compares what it finds with what meta/ declares.
 """
 
+import functools
 import json
 import os
 from pathlib import Path
@@ -114,15 +115,11 @@ def read_schemas(files: list[Path]) -> list[tuple[pa.Schema | None, str | None]]
     return [read(p) for p in files]  # one after another: threads were slower (measured 5x)
 
 
-def _sequential(function, shards: list[list]) -> list:
-    return [function(shard) for shard in shards]
-
-
 def _mapped(mapper, function, items: list) -> list:
-    """``function`` over ``items`` cut into the mapper's shards, the results joined in order."""
-    shards = mapper.file_shards(items) if mapper is not None else [items]
-    return [r for part in (mapper.map(function, shards) if mapper is not None else _sequential(function, shards))
-            for r in part]
+    """``function`` over ``items``: here at once, or over the mapper's shards with the results joined in order."""
+    if mapper is None:
+        return function(items)
+    return [r for part in mapper.map(function, mapper.file_shards(items)) for r in part]
 
 
 def _read_footers(root: Path, mapper=None) -> tuple[dict[Path, pa.Schema], dict[Path, str]]:
@@ -265,8 +262,8 @@ def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action
         union_by_name="true" if union_by_name else "false",
     )
     # One row per (episode, file): rows of shards of files are the rows of all files, re-sorted.
-    rows = _mapped(mapper, lambda shard: frames_query(sql, shard), files) if mapper else frames_query(sql, files)
-    return sorted(rows, key=lambda r: (r[0], r[1]))
+    rows = _mapped(mapper, functools.partial(frames_query, sql), files)
+    return sorted(rows, key=lambda r: (r[0], r[1])) if mapper else rows  # the query orders one shard's rows
 
 
 def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str | None = None,

@@ -80,19 +80,16 @@ class RayEngine:
         (the driver holds one shard's results at a time)."""
         import ray
 
-        task = ray.remote(max_retries=3, retry_exceptions=False)(function)
-        refs = [task.remote(shard) for shard in shards]
+        task = ray.remote(max_retries=3, retry_exceptions=False)(_apply)
+        refs = [task.remote(function, shard) for shard in shards]
         for ref in refs:
             yield ray.get(ref)
 
     def map(self, function, shards: list[list]) -> list:
         """``function`` on each shard as a Ray task (here, where there is only one), results in order."""
-        import ray
-
         if len(shards) <= 1:
             return [function(shard) for shard in shards]
-        task = ray.remote(max_retries=3, retry_exceptions=False)(function)
-        return ray.get([task.remote(shard) for shard in shards])
+        return list(self.imap(function, shards))
 
     @staticmethod
     def cpus() -> int:
@@ -158,6 +155,11 @@ def _reachable(address: str | None, timeout_s: float = 3.0) -> None:
     except OSError as e:
         raise BadInput(address, f"cannot be reached ({e.strerror or type(e).__name__}): is the Ray head "
                                 "running (ray start --head) and the port open?") from None
+
+
+def _apply(function, shard):
+    """A Ray task running any callable (a function, a partial) on one shard."""
+    return function(shard)
 
 
 def split(rows: list[tuple[int, int]], cpus: int, count: int | None = None) -> list[list[int]]:
