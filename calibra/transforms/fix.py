@@ -21,7 +21,7 @@ from calibra.dataset import Dataset
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.transforms import output
-from calibra.transforms.videos import missing_videos
+from calibra.transforms.videos import missing_videos, mostly_missing
 
 MANIFEST = "fix_manifest.json"
 # The findings a fix is meant to remove, and what it does about each.
@@ -95,8 +95,7 @@ def plan(ds: Dataset, drop_episodes: list[int] | None, drop_flagged: str | None,
         raise BadInput(to_version, "--to-version is v2.1 or v3.0")
     kept = [e for e in episodes if e not in dropped]
     absent = {} if keep_missing_videos else missing_videos(root, info, version, kept)
-    # A feature most episodes lack goes; where most have it, the episodes without it go instead.
-    features_dropped = sorted(k for k, missing in absent.items() if 2 * len(missing) > len(kept))
+    features_dropped = mostly_missing(absent, len(kept))
     for key, missing in absent.items():
         if key not in features_dropped:
             for e in missing:

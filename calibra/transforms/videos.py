@@ -27,6 +27,12 @@ def missing_videos(root: Path, info: dict, version: str, episodes: list[int]) ->
             for k in keys}
 
 
+def mostly_missing(missing: dict[str, list[int]], n_episodes: int) -> list[str]:
+    """The video features more than half of ``n_episodes`` have no file of (they go; where most
+    episodes have the file, the episodes without it go instead)."""
+    return sorted(k for k, episodes in missing.items() if 2 * len(episodes) > n_episodes)
+
+
 def absent_features(ds) -> list[str]:
     """The video features of a landed LeRobot dataset that most of its episodes have no file of."""
     if ds.info["format"] != "lerobot":
@@ -35,5 +41,4 @@ def absent_features(ds) -> list[str]:
     info = json.loads((root / layout.INFO_PATH).read_text())
     episodes = [int(r["episode_index"]) for r in ds.sql("SELECT episode_index FROM episodes").to_dicts()]
     version = "v3.0" if ds.info["format_version"] == "v3.0" else "v2.1"
-    return sorted(k for k, missing in missing_videos(root, info, version, episodes).items()
-                  if 2 * len(missing) > len(episodes))
+    return mostly_missing(missing_videos(root, info, version, episodes), len(episodes))
