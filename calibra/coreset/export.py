@@ -172,18 +172,20 @@ def _reindex(table: pa.Table, new: int, start: int, task: int, fps: float) -> pa
     """The episode renumbered ``new`` from global index ``start``; a bookkeeping column the source
     lacks (some recorders write no index or task_index) is added: LeRobot's loader reads them."""
     n = table.num_rows
-    frames = table["frame_index"].to_numpy() if "frame_index" in table.column_names else np.arange(n)
     for name, values in (("episode_index", np.full(n, new, dtype=np.int64)),
-                         ("index", np.arange(start, start + n, dtype=np.int64)),
-                         ("frame_index", np.arange(n, dtype=np.int64)),
-                         ("timestamp", (frames / fps).astype(np.float32)),
-                         ("task_index", np.full(n, task, dtype=np.int64))):
+                         ("index", np.arange(start, start + n, dtype=np.int64))):
         if name in table.column_names:
-            if name in ("episode_index", "index"):
-                i = table.column_names.index(name)
-                table = table.set_column(i, name, pa.array(values, table.schema.field(name).type))
+            i = table.column_names.index(name)
+            table = table.set_column(i, name, pa.array(values, table.schema.field(name).type))
         else:
             table = table.append_column(name, pa.array(values))
+    # Built only where missing (the frames before timestamp, which is placed from them).
+    missing = {"frame_index": lambda: np.arange(n, dtype=np.int64),
+               "timestamp": lambda: (table["frame_index"].to_numpy() / fps).astype(np.float32),
+               "task_index": lambda: np.full(n, task, dtype=np.int64)}
+    for name, values in missing.items():
+        if name not in table.column_names:
+            table = table.append_column(name, pa.array(values()))
     return table
 
 
