@@ -5,7 +5,7 @@ from typing import Annotated
 
 import typer
 
-from calibra.cli import common
+from calibra.cli import common, render
 from calibra.reports.side_by_side import before_after
 from calibra.transforms import cure as remedies
 from calibra.transforms.cure_dataset import FORMATS, MEANT, CureOptions
@@ -17,10 +17,6 @@ def _meant(rows: list[dict], chosen: list[str]) -> list[dict]:
     meant = [m for r in chosen for m in MEANT[r]]
     first = [r for m in meant for r in rows if r["metric"] == m]
     return first + [r for r in rows if r["metric"] not in meant and r["against_interval"] in ("worse", "outside")]
-
-
-def _number(v) -> str:
-    return "-" if v is None else f"{v:.4g}"
 
 
 @common.handle_errors
@@ -99,8 +95,8 @@ def cure(
     for key, why in result["features_dropped"].items():
         common.out.print(f"feature {key} dropped: {why}", highlight=False)
     if "metrics" in result:
-        rows = [[r["metric"], _number(r["before"]), f"[{_number(r['ci_low'])}, {_number(r['ci_high'])}]",
-                 _number(r["after"]), r["against_interval"] or "-"] for r in _meant(result["metrics"], chosen)]
+        rows = [[r["metric"], render.fmt(r["before"]), f"[{render.fmt(r['ci_low'])}, {render.fmt(r['ci_high'])}]",
+                 render.fmt(r["after"]), r["against_interval"] or "-"] for r in _meant(result["metrics"], chosen)]
         common.print_table(["metric", "before", "source 95% interval", "after", "after vs interval"], rows,
                            title="The metrics the remedies are meant to move (and any other that left its interval)")
     common.out.print(f"written to {out} (per-episode frames, trims and spikes in {out}/cure_manifest.json)",
