@@ -98,7 +98,7 @@ class RayEngine:
         return max(1, int(ray.cluster_resources().get("CPU", 1)))
 
     def frame(self, con, folder: Path, info: dict, options, periods, episodes: list[int] | None,
-              everyone, dirty_only, dirty: set[int], constants, with_moments: bool, frame_metrics, moments: bool):
+              everyone, dirty_only, dirty: set[int], constants, with_moments: bool, frame_metrics):
         """What PythonPass.run followed by _python_frame gives, computed shard by shard on Ray."""
         import polars as pl
         import ray
@@ -117,7 +117,7 @@ class RayEngine:
         try:
             fault = os.environ.get(FAULT_ENV)
             refs = [_remote.remote(str(folder), shard_info(info, shard, files_of), macro_root, names, hashes, shard,
-                                   sorted(dirty & set(shard)), constants, with_moments, options, periods, moments,
+                                   sorted(dirty & set(shard)), constants, with_moments, options, periods,
                                    str(share_dir / f"shard-{i:05d}.parquet"), fault)
                     for i, shard in enumerate(shards)]
             done = ray.get(refs)
@@ -184,7 +184,7 @@ def split(rows: list[tuple[int, int]], cpus: int, count: int | None = None) -> l
 
 
 def run_shard(folder: str, info: dict, macro_root: str, names, hashes: dict, shard: list[int], dirty: list[int],
-              constants, with_moments: bool, options, periods, moments: bool, out: str,
+              constants, with_moments: bool, options, periods, out: str,
               fault: str | None = None) -> dict:
     """One Ray task: the pass over ``shard``'s episodes, its share written to ``out``; returns the
     path with the task's frames, seconds and the worker's peak memory."""
@@ -210,7 +210,7 @@ def run_shard(folder: str, info: dict, macro_root: str, names, hashes: dict, sha
         runner.kept = None
         everyone, dirty_only, frame_metrics = ([found[n] for n in group] for group in names)
         ids, columns = runner.run(shard, everyone, dirty_only, set(dirty), constants, with_moments)
-        frame = _python_frame(ids, columns, frame_metrics, moments)
+        frame = _python_frame(ids, columns, frame_metrics, with_moments)
     finally:
         con.close()
     ws.write_parquet(Path(out), frame.to_arrow())  # under a temporary name, then renamed

@@ -226,7 +226,7 @@ class PythonPass:
         ``with_moments``): here, or shard by shard on the engine's workers."""
         if self.engine is not None and chunks is None:
             new = self.engine.frame(self.con, self.folder, self.info, self.options, self.periods, episodes, everyone,
-                                    dirty_only, dirty, constants, with_moments, frame_metrics, with_moments)
+                                    dirty_only, dirty, constants, with_moments, frame_metrics)
             if new is not None:
                 return new
         ids, columns = self.run(episodes, everyone, dirty_only, dirty, constants, with_moments, chunks=chunks)
