@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from calibra.adapters import canonical
+from calibra.adapters import canonical, sharded
 from calibra.adapters.base import CRITICAL, INFO, WARNING, Feature, Finding, file_key
 from calibra.errors import BadInput, CalibraError
 
@@ -217,23 +217,6 @@ def read_episodes(jobs: list[tuple]) -> list[tuple]:
     return out
 
 
-def _read_all(jobs: list[tuple], mapper, on_step):
-    """Every job's outcome in order: here, or on the mapper's shards (one shard's results at a time)."""
-    shards = mapper.file_shards(jobs) if mapper is not None else [jobs]
-    if len(shards) <= 1:  # one shard: no task is worth its start
-        for i, job in enumerate(jobs):
-            if on_step:
-                on_step(f"landing {job[0].file.name}", done=i, total=len(jobs))
-            yield job, read_episodes([job])[0]
-        return
-    done = 0
-    for shard, outcomes in zip(shards, mapper.imap(read_episodes, shards), strict=True):
-        done += len(shard)
-        if on_step:
-            on_step("landing demos", done=done, total=len(jobs))
-        yield from zip(shard, outcomes, strict=True)
-
-
 def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None, state_key: str | None = None,
          fps: float | None = None, obs_key_pos: str | None = None, obs_key_quat: str | None = None,
          on_step=None, mapper=None):
@@ -263,7 +246,8 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
     failed = 0
     jobs = [(ep, ep.number if use_numbers else i, str(ep.file.relative_to(base)), action_key, state_key,
              obs_key_pos, obs_key_quat) for i, ep in enumerate(episodes)]
-    for (ep, index, rel, *_), outcome in _read_all(jobs, mapper, on_step):
+    for (ep, index, rel, *_), outcome in sharded.outcomes(jobs, read_episodes, mapper, on_step,
+                                                           lambda job: job[0].file.name):
         if outcome[0] == "unreadable":
             findings.append(Finding("unreadable_episode", CRITICAL, f"{rel}:{ep.group} cannot be read ({outcome[1]})",
                                     scope="episode", episode_index=index, file=rel))

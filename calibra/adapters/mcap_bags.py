@@ -10,11 +10,12 @@ Payloads are CDR (ROS 2, through mcap-ros2-support) or JSON.
 
 import json
 import re
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from calibra.adapters import canonical
+from calibra.adapters import canonical, sharded
 from calibra.adapters.base import CRITICAL, INFO, WARNING, Feature, Finding, file_key
 from calibra.errors import BadInput, CalibraError
 
@@ -196,8 +197,10 @@ class _Episode:
 
 def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None, state_key: str | None = None,
          fps: float | None = None, state_topic: str | None = None, action_topic: str | None = None,
-         split_gap_s: float | None = None, split_topic: str | None = None, on_step=None):
-    """Stream MCAP bags into ``steps_dir``; raise BadInput when they hold no usable joint states."""
+         split_gap_s: float | None = None, split_topic: str | None = None, on_step=None, mapper=None):
+    """Stream MCAP bags into ``steps_dir``; raise BadInput when they hold no usable joint states. A
+    ``mapper`` (the Ray engine's) reads shards of bags as tasks; the episodes are written here, in
+    order, so the numbering and the files are the same as without it."""
     if action_key or state_key:
         raise BadInput(source, "is an MCAP source: choose topics with --state-topic / --action-topic")
     reader_for, McapError = _mcap()
@@ -212,44 +215,18 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
         raise BadInput(files[0], f"has no topic '{split_topic}' for --split-topic")
     findings: list[Finding] = []
     writer = canonical.StepsWriter(steps_dir, float(fps) if fps else 1.0)
-    state = _Stream(writer, findings, split_gap_s, declared=bool(fps))
-    decode = _Decoder()
-    for i, path in enumerate(files):
-        if on_step:
-            on_step(f"landing {path.name}", done=i, total=len(files))
-        rel = str(path.relative_to(base)) if path != base else path.name
-        wanted = [state_topic, action_topic] + ([split_topic] if split_topic else [])
-        complete = _complete(path)
-        if not complete:
-            findings.append(Finding("unfinished_bag", CRITICAL,
-                                    f"{rel} has no MCAP footer (the recorder did not close it); read front to back "
-                                    "as far as it goes", scope="file", file=rel))
-        try:
-            with open(path, "rb") as fh:
-                reader = reader_for(fh, complete)
-                for schema, channel, message in reader.iter_messages(topics=wanted, log_time_order=complete):
-                    if channel.topic == split_topic:
-                        state.flush(rel)
-                        continue
-                    msg = decode(schema, channel, message.data)
-                    if channel.topic == action_topic:  # first: a command logged with a frame is in force at it
-                        state.add_action(message.log_time, msg)
-                    if channel.topic == state_topic:
-                        state.add_state(message.log_time, msg, rel)
-        except (McapError, *READ_ERRORS) as exc:
-            if len(files) == 1 and not state.frames_seen:
-                raise BadInput(path, f"cannot be read as MCAP ({_why(exc)})") from None
-            findings.append(Finding("unreadable_file", CRITICAL,
-                                    f"{rel} cannot be read to the end ({_why(exc)}); "
-                                    "the messages after that point are missing", scope="file", file=rel))
-        state.flush(rel, bag_end=True)
+    jobs = [(str(path), str(path.relative_to(base)) if path != base else path.name, state_topic, action_topic,
+             split_topic, split_gap_s, bool(fps)) for path in files]
+    seen = _Seen()
+    for job, bag in sharded.outcomes(jobs, read_bags, mapper, on_step, lambda job: Path(job[0]).name):
+        seen.write(bag, job[1], writer, findings, only_file=Path(job[0]) if len(files) == 1 else None)
     if on_step:
         on_step("landing", done=len(files), total=len(files))
     if not writer.rows:
         raise BadInput(root, f"no frame on {state_topic} has a command on {action_topic} at or before it")
     if not fps:
-        writer.fps = state.estimated_fps()
-        rates = state.rates()
+        writer.fps = seen.estimated_fps()
+        rates = seen.rates()
         if rates and max(rates) > canonical.RATES_AGREE * min(rates):
             shown = ", ".join(f"{r:.3g}" for r in rates[:10]) + (" …" if len(rates) > 10 else "")
             findings.append(Finding("fps_differs", WARNING,
@@ -260,15 +237,15 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
             findings.append(Finding("fps_estimated", INFO,
                                     f"fps {writer.fps:.3g} Hz is the median rate of {state_topic}; pass --fps to "
                                     "declare the nominal rate"))
-    if state.skipped:
+    if seen.skipped:
         findings.append(Finding("no_command_yet", INFO,
-                                f"{state.skipped} frame(s) on {state_topic} came before any command on "
+                                f"{seen.skipped} frame(s) on {state_topic} came before any command on "
                                 f"{action_topic} and were dropped"))
     notes = [f"state: {state_topic} ({first_topics[state_topic].schema})",
              f"action: {action_topic} ({first_topics[action_topic].schema}), latest command at each frame"]
     images = sorted(t.name for t in first_topics.values() if "Image" in t.schema)
-    features = [Feature(state_topic, "float64", [state.state_dim or 0], "state", state.names),
-                Feature(action_topic, "float64", [state.action_dim or 0], "action", state.action_names)]
+    features = [Feature(state_topic, "float64", [seen.state_dim or 0], "state", seen.names),
+                Feature(action_topic, "float64", [seen.action_dim or 0], "action", seen.action_names)]
     features += [Feature(name, "image", [], "image") for name in images]
     return canonical.build_landing(
         writer, source=source, root=root, format=NAME, format_version="ros2" if any(
@@ -278,49 +255,92 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
     )
 
 
-class _Stream:
-    """Accumulates one episode of state and action messages and hands it to the writer."""
+@dataclass
+class _Bag:
+    """What one bag holds: its episodes (or why one was skipped) in order, and what the driver
+    needs to join bags: joint names, dimensions, frames skipped, each episode's median interval."""
 
-    def __init__(self, writer: canonical.StepsWriter, findings: list[Finding], split_gap_s: float | None,
-                 declared: bool = False):
-        self.writer, self.findings = writer, findings
+    complete: bool = True
+    # ("episode", record) | ("ragged",) | ("error", why, frames before it) | ("bad", path, problem)
+    items: list[tuple] = field(default_factory=list)
+    names: list[str] | None = None
+    state_dim: int | None = None
+    action_names: list[str] | None = None
+    action_dim: int | None = None
+    skipped: int = 0
+    median_dts: list[float] = field(default_factory=list)
+
+
+def read_bags(jobs: list[tuple]) -> list[_Bag]:
+    """A map step (the engine may run it on shards of bags): each bag read into its episodes."""
+    reader_for, McapError = _mcap()
+    out = []
+    for path, rel, state_topic, action_topic, split_topic, split_gap_s, declared in jobs:
+        path = Path(path)
+        complete = _complete(path)
+        stream = _Stream(rel, split_gap_s, declared)
+        stream.bag.complete = complete
+        wanted = [state_topic, action_topic] + ([split_topic] if split_topic else [])
+        decode = _Decoder()
+        try:
+            with open(path, "rb") as fh:
+                reader = reader_for(fh, complete)
+                for schema, channel, message in reader.iter_messages(topics=wanted, log_time_order=complete):
+                    if channel.topic == split_topic:
+                        stream.flush()
+                        continue
+                    msg = decode(schema, channel, message.data)
+                    if channel.topic == action_topic:  # first: a command logged with a frame is in force at it
+                        stream.add_action(message.log_time, msg)
+                    if channel.topic == state_topic:
+                        stream.add_state(message.log_time, msg)
+        except (McapError, *READ_ERRORS) as exc:
+            stream.bag.items.append(("error", _why(exc), stream.frames_seen))
+        except BadInput as exc:  # a message encoding calibra cannot decode
+            stream.bag.items.append(("bad", str(exc.path), exc.problem))
+        stream.flush(bag_end=True)
+        out.append(stream.bag)
+    return out
+
+
+class _Stream:
+    """Accumulates one episode of a bag's state and action messages at a time."""
+
+    def __init__(self, rel: str, split_gap_s: float | None, declared: bool = False):
+        self.rel, self.bag = rel, _Bag()
         self.declared = declared  # --fps given: every episode runs at it
         self.gap_ns = int(split_gap_s * 1e9) if split_gap_s else None
         self.current = _Episode()
-        self.index = self.frames_seen = self.skipped = 0
-        self.names = self.action_names = None
-        self.state_dim = self.action_dim = None
-        self.median_dts: list[float] = []
+        self.frames_seen = 0
 
-    def add_state(self, t: int, msg, rel: str) -> None:
+    def add_state(self, t: int, msg) -> None:
         vector, names = _vector(msg)
         if vector is None:
             return
-        if self.names is None:
-            self.names, self.state_dim = names, len(vector)
-        elif names and self.names and names != self.names and set(names) == set(self.names):
-            order = [names.index(n) for n in self.names]  # joint order changed between messages
-            vector = vector[order]
+        order = _reorder(self.bag.names, names)
+        if self.bag.names is None:
+            self.bag.names, self.bag.state_dim = names, len(vector)
         if self.gap_ns and self.current.state_t and t - self.current.state_t[-1] > self.gap_ns:
-            self.flush(rel)
+            self.flush()
         self.current.state_t.append(t)
-        self.current.state.append(vector)
-        for field, out in (("velocity", self.current.velocity), ("effort", self.current.effort)):
-            values = _field(msg, field)
-            out.append(np.asarray(values, dtype=np.float64) if values is not None and len(values) == len(vector)
-                       else None)
+        self.current.state.append(vector if order is None else vector[order])
+        for field_name, out in (("velocity", self.current.velocity), ("effort", self.current.effort)):
+            values = _field(msg, field_name)
+            values = np.asarray(values, dtype=np.float64) if values is not None and len(values) == len(vector) \
+                else None
+            out.append(values if values is None or order is None else values[order])
         self.frames_seen += 1
 
     def add_action(self, t: int, msg) -> None:
         vector, names = _vector(msg)
         if vector is None:
             return
-        if self.action_dim is None:
-            self.action_dim, self.action_names = len(vector), names
+        if self.bag.action_dim is None:
+            self.bag.action_dim, self.bag.action_names = len(vector), names
         self.current.action_t.append(t)
         self.current.action.append(vector)
 
-    def flush(self, rel: str, bag_end: bool = False) -> None:
+    def flush(self, bag_end: bool = False) -> None:
         ep, self.current = self.current, _Episode()
         if ep.action_t and not bag_end:  # the command in force carries over into the next episode
             self.current.action_t.append(ep.action_t[-1])
@@ -338,7 +358,7 @@ class _Stream:
         action_t = np.asarray(ep.action_t, dtype=np.int64)[action_order]
         held = np.searchsorted(action_t, state_t, side="right") - 1
         keep = held >= 0
-        self.skipped += int((~keep).sum())
+        self.bag.skipped += int((~keep).sum())
         if not keep.any():
             return
         rows = np.flatnonzero(keep)
@@ -346,9 +366,7 @@ class _Stream:
             state = np.stack([ep.state[i] for i in rows])
             action = np.stack([ep.action[j] for j in held[keep]])
         except ValueError:
-            self.findings.append(Finding("ragged_vector", WARNING, "joint count changes inside the episode; skipped",
-                                         scope="episode", episode_index=self.index, file=rel))
-            self.index += 1
+            self.bag.items.append(("ragged",))
             return
         t = state_t[keep]
         extras = {}
@@ -358,12 +376,63 @@ class _Stream:
                 extras[name] = np.stack(picked)
         median_dt = float(np.median(np.diff(t))) / 1e9 if len(t) > 1 else 0.0
         if median_dt > 0:
-            self.median_dts.append(median_dt)
-        self.writer.add(canonical.EpisodeRecord(
-            episode_index=self.index, action=action, state=state, timestamp=(t - t[0]) / 1e9, extras=extras,
-            source_file=rel, fps=1.0 / median_dt if median_dt > 0 and not self.declared else None,
-        ))
-        self.index += 1
+            self.bag.median_dts.append(median_dt)
+        self.bag.items.append(("episode", canonical.EpisodeRecord(
+            episode_index=-1, action=action, state=state, timestamp=(t - t[0]) / 1e9, extras=extras,
+            source_file=self.rel, fps=1.0 / median_dt if median_dt > 0 and not self.declared else None,
+        )))
+
+
+def _reorder(names: list[str] | None, found: list[str] | None) -> list[int] | None:
+    """Where the joints named ``names`` sit in a message naming ``found``, when the order changed."""
+    if names and found and found != names and set(found) == set(names):
+        return [found.index(n) for n in names]
+    return None
+
+
+class _Seen:
+    """The bags read so far, joined in order: episode numbering, the first bag's joint names and
+    dimensions (later bags' joints put in that order), frames skipped, episode rates."""
+
+    def __init__(self):
+        self.index = self.skipped = 0
+        self.names = self.action_names = self.state_dim = self.action_dim = None
+        self.median_dts: list[float] = []
+
+    def write(self, bag: _Bag, rel: str, writer: canonical.StepsWriter, findings: list[Finding],
+              only_file: Path | None) -> None:
+        if not bag.complete:
+            findings.append(Finding("unfinished_bag", CRITICAL,
+                                    f"{rel} has no MCAP footer (the recorder did not close it); read front to back "
+                                    "as far as it goes", scope="file", file=rel))
+        order = _reorder(self.names, bag.names)
+        if self.names is None:
+            self.names, self.state_dim = bag.names, bag.state_dim
+        if self.action_dim is None:
+            self.action_dim, self.action_names = bag.action_dim, bag.action_names
+        self.skipped += bag.skipped
+        self.median_dts += bag.median_dts
+        for item in bag.items:
+            if item[0] == "bad":
+                raise BadInput(item[1], item[2])
+            if item[0] == "error":
+                if only_file is not None and not item[2]:
+                    raise BadInput(only_file, f"cannot be read as MCAP ({item[1]})")
+                findings.append(Finding("unreadable_file", CRITICAL,
+                                        f"{rel} cannot be read to the end ({item[1]}); "
+                                        "the messages after that point are missing", scope="file", file=rel))
+                continue
+            if item[0] == "ragged":
+                findings.append(Finding("ragged_vector", WARNING, "joint count changes inside the episode; skipped",
+                                        scope="episode", episode_index=self.index, file=rel))
+            else:
+                record = item[1]
+                if order is not None:
+                    record.state = record.state[:, order]
+                    record.extras = {k: v[:, order] for k, v in record.extras.items()}
+                record.episode_index = self.index
+                writer.add(record)
+            self.index += 1
 
     def estimated_fps(self) -> float:
         dts = [d for d in self.median_dts if d > 0]

@@ -25,7 +25,7 @@ class Resolved:
     def land(self, steps_dir: Path, action_key=None, state_key=None, on_step=None, mapper=None,
              **options) -> Landing:
         """Land with the adapter; ``options`` are its format-specific ones (None values are unset).
-        ``mapper`` (the Ray engine) goes to an adapter that can shard its per-file work (LeRobot's)."""
+        ``mapper`` (the Ray engine) goes to an adapter that can shard its per-file work (every built-in one)."""
         given = {k: v for k, v in options.items() if v is not None}
         foreign = sorted(set(given) - set(self.adapter.OPTIONS))
         if foreign:

@@ -9,10 +9,11 @@ features become columns: image and video features are never decoded, and text on
 import json
 import re
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
-from calibra.adapters import canonical, tfrecord
+from calibra.adapters import canonical, sharded, tfrecord
 from calibra.adapters.base import CRITICAL, INFO, WARNING, Feature, Finding, file_key
 from calibra.errors import BadInput, CalibraError
 
@@ -165,8 +166,10 @@ def _resolve_key(requested: str | None, candidates, numeric: dict, role: str, wh
 
 
 def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None, state_key: str | None = None,
-         fps: float | None = None, on_step=None):
-    """Stream a TFDS dataset folder's episodes into ``steps_dir``; raise BadInput when it cannot be used."""
+         fps: float | None = None, on_step=None, mapper=None):
+    """Stream a TFDS dataset folder's episodes into ``steps_dir``; raise BadInput when it cannot be used.
+    A ``mapper`` (the Ray engine's) reads shards of TFRecord files as tasks; the episodes are written
+    here, in order, so the numbering and the files are the same as without it."""
     tfds, tf_example_pb2 = _tfds()
     folder = _dataset_dir(Path(root))
     spec_path = folder / FEATURES_JSON
@@ -195,46 +198,37 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
         findings.append(Finding("fps_unknown", WARNING,
                                 f"TFDS stores no control frequency; assumed {rate:g} Hz and timestamps = frame / fps: "
                                 "pass --fps to set it"))
-    shards = _ordered_shards(folder)
+    specs = {k: Spec(str(np.dtype(c.np_dtype)), tuple(c.shape or ())) for k, c in numeric.items()}
+    jobs = [(str(shard), str(shard.relative_to(folder)), split, specs, action_keys, state_keys, timestamp_key,
+             task_key) for split, shard in _ordered_shards(folder)]
     writer = canonical.StepsWriter(steps_dir, rate)
     index = 0
     unended = truncated_inside = misplaced_first = 0
-    for s, (split, shard) in enumerate(shards):
-        if on_step:
-            on_step(f"landing {shard.name}", done=s, total=len(shards))
-        rel = str(shard.relative_to(folder))
-        try:
-            for position, record in enumerate(tfrecord.read_records(shard)):
-                try:
-                    example = tf_example_pb2.Example.FromString(record)
-                except Exception as exc:  # protobuf's DecodeError
-                    findings.append(Finding("unreadable_episode", CRITICAL,
-                                            f"{rel} record {position} is not a tf.train.Example ({exc})",
-                                            scope="file", file=rel))
-                    continue
-                n = _n_steps(example, numeric)
-                steps = _steps(example, numeric, n)
-                if not all(k in steps for k in action_keys):
-                    findings.append(Finding("unreadable_episode", CRITICAL,
-                                            f"{rel} record {position} has no {'/'.join(action_keys)} steps",
-                                            scope="episode", episode_index=index, file=rel))
-                    index += 1
-                    continue
-                first = steps.get("is_first")
-                if first is not None and n and (not first[0] or first[1:].any()):
-                    misplaced_first += 1
-                n, cut = _episode_end(steps, n)
-                if n and not cut and "is_last" in steps and not steps["is_last"][n - 1]:
-                    unended += 1
-                truncated_inside += cut
-                writer.add(_record(steps, n, index, action_keys, state_keys, timestamp_key,
-                                   _task(example, task_key), f"{rel}#{position}", split))
+    for job, items in sharded.outcomes(jobs, read_shards, mapper, on_step, lambda job: Path(job[0]).name):
+        rel = job[1]
+        for item in items:
+            if item[0] == "not_example":
+                findings.append(Finding("unreadable_episode", CRITICAL,
+                                        f"{rel} record {item[1]} is not a tf.train.Example ({item[2]})",
+                                        scope="file", file=rel))
+            elif item[0] == "damaged":
+                findings.append(Finding("unreadable_file", CRITICAL,
+                                        f"{rel}: {item[1]}; the records after it are missing", scope="file", file=rel))
+            elif item[0] == "no_action":
+                findings.append(Finding("unreadable_episode", CRITICAL,
+                                        f"{rel} record {item[1]} has no {'/'.join(action_keys)} steps",
+                                        scope="episode", episode_index=index, file=rel))
                 index += 1
-        except tfrecord.DamagedRecord as exc:
-            findings.append(Finding("unreadable_file", CRITICAL,
-                                    f"{rel}: {exc}; the records after it are missing", scope="file", file=rel))
+            else:
+                _, record, first_misplaced, not_ended, cut = item
+                misplaced_first += first_misplaced
+                unended += not_ended
+                truncated_inside += cut
+                record.episode_index = index
+                writer.add(record)
+                index += 1
     if on_step:
-        on_step("landing", done=len(shards), total=len(shards))
+        on_step("landing", done=len(jobs), total=len(jobs))
     if unended:
         findings.append(Finding("episode_end", WARNING,
                                 f"{unended} of {index} episodes do not end on an is_last step (truncated episodes?)"))
@@ -271,6 +265,47 @@ def land(root: Path, source: str, steps_dir: Path, action_key: str | None = None
         )
     except ValueError:
         raise BadInput(folder, "holds no episode with steps") from None
+
+
+
+class Spec(NamedTuple):
+    """A numeric step feature's dtype and shape: what decoding needs of a TFDS Tensor, picklable."""
+
+    np_dtype: str
+    shape: tuple
+
+
+def read_shards(jobs: list[tuple]) -> list[list[tuple]]:
+    """A map step (the engine may run it on shards of files): each TFRecord file's records in order,
+    as ("ok", record, is_first misplaced, no is_last, steps after is_last), ("no_action", position),
+    ("not_example", position, why), and a last ("damaged", why) where the file breaks off."""
+    _, tf_example_pb2 = _tfds()
+    out = []
+    for path, rel, split, specs, action_keys, state_keys, timestamp_key, task_key in jobs:
+        items = []
+        try:
+            for position, data in enumerate(tfrecord.read_records(Path(path))):
+                try:
+                    example = tf_example_pb2.Example.FromString(data)
+                except Exception as exc:  # protobuf's DecodeError
+                    items.append(("not_example", position, str(exc)))
+                    continue
+                n = _n_steps(example, specs)
+                steps = _steps(example, specs, n)
+                if not all(k in steps for k in action_keys):
+                    items.append(("no_action", position))
+                    continue
+                first = steps.get("is_first")
+                misplaced = bool(first is not None and n and (not first[0] or first[1:].any()))
+                n, cut = _episode_end(steps, n)
+                unended = bool(n and not cut and "is_last" in steps and not steps["is_last"][n - 1])
+                record = _record(steps, n, -1, action_keys, state_keys, timestamp_key, _task(example, task_key),
+                                 f"{rel}#{position}", split)
+                items.append(("ok", record, misplaced, unended, cut))
+        except tfrecord.DamagedRecord as exc:
+            items.append(("damaged", str(exc)))
+        out.append(items)
+    return out
 
 
 def _episode_end(steps: dict, n: int) -> tuple[int, bool]:

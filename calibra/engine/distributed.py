@@ -50,6 +50,7 @@ class RayEngine:
     files_per_task: int = 500  # landing: footers and frame counts of this many files (or HDF5 demos) to a task
     tasks: list[dict] = field(default_factory=list)  # every task run: episodes, seconds, the worker's peak memory
     pass_seconds: list[float] = field(default_factory=list)  # each pass's wall time on the cluster
+    mapped: int = 0  # landing's per-file tasks run (imap)
 
     def start(self) -> RayEngine:
         global _remote
@@ -82,6 +83,7 @@ class RayEngine:
 
         task = ray.remote(max_retries=3, retry_exceptions=False)(_apply)
         refs = [task.remote(function, shard) for shard in shards]
+        self.mapped += len(refs)
         for ref in refs:
             yield ray.get(ref)
 

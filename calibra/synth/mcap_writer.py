@@ -40,17 +40,22 @@ def _stamp(ns: int) -> dict:
 
 def write_bag(episodes: list[Episode], path: Path, gap_s: float = 5.0, image_shape: tuple[int, int] | None = None,
               state_topic: str = "/joint_states", action_topic: str = "/joint_command", marker_topic: str | None = None,
-              chunk_size: int = 1 << 20, seed: int = 0) -> Path:
+              chunk_size: int = 1 << 20, seed: int = 0, joint_order: list[int] | None = None,
+              velocity: bool = False) -> Path:
     """Write ``episodes`` into one bag, each starting ``gap_s`` after the previous one ended.
 
     Log times are the episodes' timestamps in nanoseconds; the command of each frame is logged at
     the frame's time, just before its joint state. ``image_shape`` (H, W) adds a mono8 camera topic
     whose payload is random bytes; ``marker_topic`` gets a std_msgs/String at each episode's start.
+    ``joint_order`` lists the joints in the order the messages name them (a recorder that orders
+    them its own way); ``velocity`` adds JointState.velocity, ten times the position.
     """
     from mcap_ros2.writer import Writer
 
     rng = np.random.default_rng(seed)
     names = [f"joint_{i}" for i in range(episodes[0].state.shape[1] - 1)] + ["gripper"]
+    order = joint_order if joint_order is not None else list(range(len(names)))
+    names = [names[i] for i in order]
     with open(path, "wb") as fh:
         writer = Writer(fh, chunk_size=chunk_size)
         joint_state = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE + _HEADER)
@@ -67,9 +72,10 @@ def write_bag(episodes: list[Episode], path: Path, gap_s: float = 5.0, image_sha
                 writer.write_message(action_topic, command, {"layout": {"dim": [], "data_offset": 0},
                                                              "data": ep.action[t].astype(np.float64).tolist()},
                                      log_time=ns)
+                position = ep.state[t].astype(np.float64)[order]
                 writer.write_message(state_topic, joint_state, {
-                    "header": header, "name": names, "position": ep.state[t].astype(np.float64).tolist(),
-                    "velocity": [], "effort": []}, log_time=ns)
+                    "header": header, "name": names, "position": position.tolist(),
+                    "velocity": (10 * position).tolist() if velocity else [], "effort": []}, log_time=ns)
                 if image is not None:
                     h, w = image_shape
                     writer.write_message("/camera/image_raw", image, {

@@ -1,7 +1,8 @@
 """--engine ray on a local Ray (2 CPUs): on every real dataset in ../shared/data, the per-episode
-and dataset tables equal the embedded engine's; landing on shards (LeRobot files, HDF5 demos) is
-the same landing; a worker killed mid-run is retried and the result is still the same, with nothing
-half-written left; without Ray or without a reachable cluster, one line and exit 3."""
+and dataset tables equal the embedded engine's; landing on shards (LeRobot files, HDF5 demos, RLDS
+files, MCAP bags) is the same landing; a worker killed mid-run is retried and the result is still
+the same, with nothing half-written left; without Ray or without a reachable cluster, one line and
+exit 3."""
 
 import sys
 from pathlib import Path
@@ -97,20 +98,28 @@ def test_bad_engine_input_is_one_line_and_exit_3(make_dataset, tmp_path, monkeyp
         reloaded.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
 
 
-SHARDED = ["lerobot_v21_unitree_g1_inspire", "lerobot_v30_lingzu_bimanual_open50", "lerobot_v21_so101_bimanual_cloth",
-           "isaaclab_hdf5_indy7_reach/datasets/dataset.hdf5", "isaaclab_hdf5_franka_stack_cube/datasets"]
+# (source, its landing options, jobs to a task): LeRobot files and HDF5 demos 7 to a task, RLDS
+# TFRecord files and MCAP bags one to a task (these datasets hold two and four).
+SHARDED = [("lerobot_v21_unitree_g1_inspire", (), 7), ("lerobot_v30_lingzu_bimanual_open50", (), 7),
+           ("lerobot_v21_so101_bimanual_cloth", (), 7), ("isaaclab_hdf5_indy7_reach/datasets/dataset.hdf5", (), 7),
+           ("isaaclab_hdf5_franka_stack_cube/datasets", (), 7), ("rlds_bridge_v2_octo_debug", (("fps", 5),), 1),
+           ("mcap_franka_fr3_lbx_teach", (), 1)]
 
 
-@pytest.mark.parametrize("folder", SHARDED)
-def test_landing_on_shards_is_the_same_landing(folder, tmp_path):
+@pytest.mark.parametrize(("folder", "options", "per_task"), SHARDED)
+def test_landing_on_shards_is_the_same_landing(folder, options, per_task, tmp_path):
     import calibra
 
-    source = shared_path(folder)
-    with calibra.open(source, workspace=tmp_path / "embedded") as ds:
+    source, options = shared_path(folder), dict(options)
+    with calibra.open(source, workspace=tmp_path / "embedded", source_options=options) as ds:
         want = [ds.sql(f"SELECT * FROM {view} ORDER BY ALL").to_arrow() for view in ("episodes", "findings")]
-    engine = distributed.RayEngine(files_per_task=7).start()  # LeRobot files or HDF5 demos, 7 to a task
-    with calibra.open(source, workspace=tmp_path / "ray", engine=engine) as ds:
+    engine = distributed.RayEngine(files_per_task=per_task).start()
+    with calibra.open(source, workspace=tmp_path / "ray", engine=engine, source_options=options) as ds:
         got = [ds.sql(f"SELECT * FROM {view} ORDER BY ALL").to_arrow() for view in ("episodes", "findings")]
     assert all(a.equals(b) for a, b in zip(want, got, strict=True))
+    assert engine.mapped >= 2  # the landing's reading did run as tasks
+    steps = [sorted((next((tmp_path / w / "datasets").iterdir()) / "steps").glob("*")) for w in ("embedded", "ray")]
+    assert [p.name for p in steps[0]] == [p.name for p in steps[1]]
+    assert all(pq.read_table(a).equals(pq.read_table(b)) for a, b in zip(*steps, strict=True))  # frame for frame
     assert _tables(next((tmp_path / "ray" / "datasets").iterdir()))["episode_metrics.parquet"].equals(
         _tables(next((tmp_path / "embedded" / "datasets").iterdir()))["episode_metrics.parquet"])

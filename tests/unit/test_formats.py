@@ -170,6 +170,21 @@ def test_mcap_episodes_split_by_gap_marker_topic_or_bag(episodes, tmp_path):
             [f"episode_{ep.index:03d}.mcap" for ep in episodes]
 
 
+def test_mcap_bags_naming_joints_in_another_order_land_in_the_first_bags_order(episodes, tmp_path):
+    folder = tmp_path / "bags"
+    folder.mkdir()
+    width = episodes[0].state.shape[1]
+    for ep, order in zip(episodes[:3], (None, list(range(width))[::-1], [1, 0, *range(2, width)]), strict=True):
+        mcap_writer.write_bag([ep], folder / f"episode_{ep.index:03d}.mcap", joint_order=order, velocity=True)
+    with calibra.open(folder) as ds:
+        rows = ds.sql("SELECT episode_index, state, velocity FROM steps ORDER BY episode_index, frame_index")
+    for ep in episodes[:3]:
+        mine = rows.filter(rows["episode_index"] == ep.index)
+        state = np.array(mine["state"].to_list())
+        assert np.allclose(state, ep.state, atol=1e-6)  # every bag's joints in the first bag's order
+        assert np.allclose(np.array(mine["velocity"].to_list()), 10 * state)  # velocity reordered with them
+
+
 def test_robomimic_state_choice_and_findings(episodes, tmp_path):
     path = hdf5_writer.write_robomimic(episodes, tmp_path / "demos.hdf5", fps=None)
     with calibra.open(path) as ds:
