@@ -2,8 +2,6 @@
 
 import functools
 import inspect
-import json
-import math
 import os
 import sys
 import traceback
@@ -18,6 +16,7 @@ from rich.table import Table
 
 from calibra.errors import CalibraError
 from calibra.exit_codes import ExitCode
+from calibra.reports.jsonable import to_json  # noqa: F401 - the commands' JSON, as calibra.cli.common.to_json
 
 # A pipe or a file (cron's `>> log`) has no width: rich would squeeze every table into 80 columns.
 out = Console(soft_wrap=False, width=None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 160)
@@ -222,25 +221,6 @@ def describe_options(options: dict) -> str:
         text = ",".join(map(str, value)) if isinstance(value, list) else str(value)
         shown.append(f"{flags.get(name, '--' + name.replace('_', '-'))} {text}")
     return " ".join(shown)
-
-
-def _json_default(value):
-    return str(value)
-
-
-def _finite(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
-    return value
-
-
-def to_json(data) -> str:
-    """JSON text with NaN and infinities as null, as strict parsers require."""
-    return json.dumps(_finite(data), indent=2, default=_json_default, allow_nan=False)
 
 
 def print_line(text: str) -> None:

@@ -46,6 +46,7 @@ def sandbox(con: duckdb.DuckDBPyConnection, folder: Path, info: dict) -> None:
     if con.execute("SELECT current_setting('lock_configuration')").fetchall()[0][0]:
         return  # sandboxed already (and for good)
     folders = ", ".join("'" + f.replace("'", "''") + "'" for f in readable_folders(folder, info))
+    catalog.prepare(con)
     con.execute(f"SET allowed_directories = [{folders}]")
     con.execute("SET enable_external_access = false")
     con.execute("SET lock_configuration = true")

@@ -1,21 +1,12 @@
 """calibra audit --html-out: one self-contained page, rendered in headless Chromium."""
 
 import re
-import shutil
-import struct
-import subprocess
 
 import pytest
 from typer.testing import CliRunner
 
 from calibra.cli.main import app
-
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed "
-                                                             "(.ci/run installs it: apt-get install chromium)")
-# As the machine notes prescribe: no network, no first-run work, a fresh profile.
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+from tests.browser import chromium, needs_chromium, png_size
 
 
 @pytest.fixture
@@ -39,25 +30,18 @@ def test_the_page_is_self_contained_and_holds_every_part(report):
     assert "near_duplicate" in html and "jerk_spike_rate" in html
 
 
-def _chromium(*args, tmp_path) -> subprocess.CompletedProcess:
-    return subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile'}", *args],
-                          capture_output=True, text=True, timeout=120)
-
-
 @needs_chromium
 def test_headless_chromium_renders_every_plot(report, tmp_path):
-    dom = _chromium("--dump-dom", report.as_uri(), tmp_path=tmp_path).stdout
+    dom = chromium("--dump-dom", report.as_uri(), tmp_path=tmp_path).stdout
     n_svg = report.read_text().count("<svg")
     rendered = re.search(r'data-rendered-plots="(\d+)"', dom)
     assert rendered, dom[:500]
     assert int(rendered.group(1)) == n_svg  # every plot has a real size once laid out
     assert "<title>rendered" in dom
     shot = tmp_path / "report.png"
-    _chromium(f"--screenshot={shot}", "--window-size=1100,2400", report.as_uri(), tmp_path=tmp_path)
+    chromium(f"--screenshot={shot}", "--window-size=1100,2400", report.as_uri(), tmp_path=tmp_path)
     data = shot.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    width, height = struct.unpack(">II", data[16:24])
-    assert (width, height) == (1100, 2400)
+    assert png_size(data) == (1100, 2400)
     assert len(data) > 50_000  # a page of plots, not a blank one
 
 

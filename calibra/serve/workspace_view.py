@@ -1,0 +1,99 @@
+"""What the server reads: the workspace's landed datasets, each opened once, read-only and
+sandboxed, reopened when it is landed again; report results cached until then.
+
+A request works on a cursor of the dataset's connection (DuckDB connections are not shared
+between threads); the reports are the library's own (calibra.dataset.Dataset), so the API
+answers exactly what the CLI's ``--json`` prints.
+"""
+
+import json
+import threading
+from collections import OrderedDict
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import duckdb
+
+from calibra.dataset import Dataset
+from calibra.engine import workspace as ws
+from calibra.engine.open import Catalog
+from calibra.errors import UnknownDataset
+from calibra.reports.query import sandbox
+
+CACHE_ENTRIES = 256
+
+
+@dataclass
+class Opened:
+    folder: Path
+    info: dict
+    stamp: int  # dataset.json's mtime: a new landing rewrites it
+    con: duckdb.DuckDBPyConnection
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+
+class WorkspaceView:
+    def __init__(self, home: Path):
+        self.home = Path(home)
+        self._opened: dict[str, Opened] = {}
+        self._lock = threading.Lock()
+        self._cache: OrderedDict = OrderedDict()
+
+    def names(self) -> list[str]:
+        return [p.name for p in ws.landed_folders(self.home)]
+
+    def _stamp(self, folder: Path) -> int:
+        return (folder / ws.DATASET_JSON).stat().st_mtime_ns
+
+    def opened(self, name: str) -> Opened:
+        """The dataset ``name`` (a folder of the workspace, never a path), opened or reopened."""
+        folders = {p.name: p for p in ws.landed_folders(self.home)}
+        if name not in folders:
+            raise UnknownDataset(f"no dataset named '{name}' is landed in this workspace (see /api/v1/datasets)")
+        folder = folders[name]
+        with self._lock:
+            current = self._opened.get(name)
+            stamp = self._stamp(folder)
+            if current is None or current.stamp != stamp:
+                if current is not None:
+                    current.con.close()
+                info = json.loads((folder / ws.DATASET_JSON).read_text())
+                # Not catalog.connect: DuckDB shares one database per file in a process, and where
+                # another view sandboxed it already, its settings are locked (and already right).
+                con = duckdb.connect(str(folder / ws.CATALOG_DB), read_only=True)
+                sandbox(con, folder, info)
+                current = self._opened[name] = Opened(folder, info, stamp, con)
+            return current
+
+    @contextmanager
+    def dataset(self, name: str):
+        """A Dataset over a fresh cursor of ``name``'s sandboxed connection, for one request."""
+        opened = self.opened(name)
+        cursor = opened.con.cursor()
+        try:
+            yield Dataset(Catalog(opened.folder, opened.info, cursor, True)), cursor
+        finally:
+            cursor.close()
+
+    def cached(self, name: str, key: tuple, compute):
+        """``compute(dataset)`` for ``name``, remembered until the dataset is landed again."""
+        opened = self.opened(name)
+        full = (name, opened.stamp, *key)
+        with self._lock:
+            if full in self._cache:
+                self._cache.move_to_end(full)
+                return self._cache[full]
+        with self.dataset(name) as (ds, _):
+            value = compute(ds)
+        with self._lock:
+            self._cache[full] = value
+            while len(self._cache) > CACHE_ENTRIES:
+                self._cache.popitem(last=False)
+        return value
+
+    def close(self) -> None:
+        with self._lock:
+            for opened in self._opened.values():
+                opened.con.close()
+            self._opened.clear()
