@@ -70,7 +70,8 @@ class WorkspaceView:
     def dataset(self, name: str):
         """A Dataset over a fresh cursor of ``name``'s sandboxed connection, for one request."""
         opened = self.opened(name)
-        cursor = opened.con.cursor()
+        with opened.lock:  # the connection refuses a second call while one makes a cursor
+            cursor = opened.con.cursor()
         try:
             yield Dataset(Catalog(opened.folder, opened.info, cursor, True)), cursor
         finally:

@@ -128,3 +128,15 @@ def test_a_dataset_landed_again_is_served_fresh(served, make_dataset):
     with calibra.open(root, workspace=tmp_path / "ws"):
         pass
     assert len(client.get("/api/v1/datasets").json()) == 2
+
+
+def test_concurrent_requests_all_answer(served):
+    # Threads at once on one dataset: each request gets its own cursor, no shared DuckDB connection.
+    from concurrent.futures import ThreadPoolExecutor
+
+    client, expected, _ = served
+    name = expected["name"]
+    paths = [f"/api/v1/datasets/{name}/{p}" for p in ("score", "certify", "flags", "metrics", "distribution")] * 6
+    with ThreadPoolExecutor(8) as pool:
+        codes = list(pool.map(lambda p: client.get(p).status_code, paths))
+    assert codes == [200] * len(paths)
