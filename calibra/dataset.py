@@ -105,6 +105,15 @@ class Dataset:
         """
         return certify_report.certify(self._cat, self._reference(reference), policy, control_mode, strict)
 
+    def episode_verdicts(self, episodes: list[int], policy: str | None = None, control_mode: str | None = None,
+                         tolerance_s: float | None = None) -> list[dict]:
+        """PASS / WARN / FAIL per episode, by certify's rules applied to each episode alone (what
+        ``calibra watch`` prints); ``tolerance_s``: LeRobot's timestamp tolerance (default 1e-4 s)."""
+        from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S, episode_verdicts
+
+        return episode_verdicts(self._cat, episodes, policy, control_mode,
+                                LEROBOT_TOLERANCE_S if tolerance_s is None else tolerance_s)
+
     def compare(self, reference: str | dict) -> dict:
         """Per-metric yours / reference / delta, claim-backed interpretations and recommended actions."""
         return compare_report.compare(self._cat, self._reference(reference))

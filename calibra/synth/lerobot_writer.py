@@ -32,6 +32,118 @@ def _image_column(rng: np.random.Generator, n_frames: int, n_bytes: int) -> pa.A
     return pa.StructArray.from_arrays([data, paths], names=["bytes", "path"])
 
 
+class LeRobotV21Writer:
+    """A LeRobot v2.1 dataset written an episode at a time, in the order a recorder writes one:
+    the episode's Parquet (under a temporary name, then renamed), its lines in episodes.jsonl and
+    episodes_stats.jsonl, then meta/info.json with the new totals; stats.json at ``close``. A
+    watcher sees each episode complete, never half of one."""
+
+    def __init__(self, root: Path, fps: float, dim: int, image_bytes: int = 0,
+                 robot_type: str = "calibra_sim_arm", seed: int = 0, chunks_size: int = 1000):
+        self.root, self.fps, self.dim, self.image_bytes = Path(root), fps, dim, image_bytes
+        self.robot_type, self.chunks_size = robot_type, chunks_size
+        self.rng = np.random.default_rng(seed)
+        self.names = [f"joint_{i}" for i in range(dim - 1)] + ["gripper"]
+        self.tasks: dict[str, int] = {}
+        self.episodes: list[Episode] = []
+        self.frames = 0
+        (self.root / "meta").mkdir(parents=True, exist_ok=True)
+        for name in (layout.EPISODES_JSONL, layout.EPISODES_STATS_JSONL):  # a new dataset, whatever was there
+            (self.root / name).unlink(missing_ok=True)
+
+    def table(self, ep: Episode) -> pa.Table:
+        """The episode's frames as LeRobot stores them."""
+        n = len(ep.timestamp)
+        columns = {
+            "action": pa.FixedSizeListArray.from_arrays(pa.array(ep.action.ravel(), pa.float32()), self.dim),
+            "observation.state": pa.FixedSizeListArray.from_arrays(pa.array(ep.state.ravel(), pa.float32()),
+                                                                   self.dim),
+            "timestamp": pa.array(ep.timestamp.astype(np.float32)),
+            "frame_index": pa.array(np.arange(n, dtype=np.int64)),
+            "episode_index": pa.array(np.full(n, ep.index, dtype=np.int64)),
+            "index": pa.array(np.arange(self.frames, self.frames + n, dtype=np.int64)),
+            "task_index": pa.array(np.full(n, self.tasks.setdefault(ep.task, len(self.tasks)), dtype=np.int64)),
+        }
+        if self.image_bytes:
+            columns[IMAGE_KEY] = _image_column(self.rng, n, self.image_bytes)
+        return pa.table(columns)
+
+    def path(self, ep: Episode) -> Path:
+        return self.root / layout.V21_DATA_PATH.format(episode_chunk=ep.index // self.chunks_size,
+                                                        episode_index=ep.index)
+
+    def add(self, ep: Episode, table: pa.Table | None = None) -> Path:
+        """Write one episode (``table``: its frames, when the caller built or wrote them)."""
+        table = table if table is not None else self.table(ep)
+        path = self.path(ep)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.tmp")
+        pq.write_table(table, tmp)
+        tmp.rename(path)
+        self.record(ep)
+        return path
+
+    def record(self, ep: Episode) -> None:
+        """The episode's meta/ lines and the new totals, once its Parquet is in place."""
+        self.tasks.setdefault(ep.task, len(self.tasks))
+        self.episodes.append(ep)
+        self.frames += len(ep.timestamp)
+        with open(self.root / layout.EPISODES_JSONL, "a") as f:
+            f.write(json.dumps({"episode_index": ep.index, "tasks": [ep.task], "length": len(ep.timestamp)}) + "\n")
+        with open(self.root / layout.EPISODES_STATS_JSONL, "a") as f:
+            f.write(json.dumps({"episode_index": ep.index, "stats": {
+                "action": _stats(ep.action), "observation.state": _stats(ep.state),
+                "timestamp": _stats(ep.timestamp)}}) + "\n")
+        with open(self.root / layout.TASKS_JSONL, "w") as f:
+            for task, i in self.tasks.items():
+                f.write(json.dumps({"task_index": i, "task": task}) + "\n")
+        _write_replacing(self.root / layout.INFO_PATH, json.dumps(self.info(), indent=2))
+
+    def info(self) -> dict:
+        features = {
+            "action": _feature("float32", [self.dim], self.names),
+            "observation.state": _feature("float32", [self.dim], self.names),
+            "timestamp": _feature("float32", [1], None),
+            "frame_index": _feature("int64", [1], None),
+            "episode_index": _feature("int64", [1], None),
+            "index": _feature("int64", [1], None),
+            "task_index": _feature("int64", [1], None),
+        }
+        if self.image_bytes:
+            features[IMAGE_KEY] = _feature("image", [64, 64, 3], ["height", "width", "channels"])
+        n = len(self.episodes)
+        return {
+            "codebase_version": "v2.1",
+            "robot_type": self.robot_type,
+            "total_episodes": n,
+            "total_frames": self.frames,
+            "total_tasks": len(self.tasks),
+            "total_videos": 0,
+            "total_chunks": (max(ep.index for ep in self.episodes) // self.chunks_size) + 1 if n else 0,
+            "chunks_size": self.chunks_size,
+            "fps": self.fps,
+            "splits": {"train": f"0:{n}"},
+            "data_path": layout.V21_DATA_PATH,
+            "video_path": None,
+            "features": features,
+        }
+
+    def close(self) -> Path:
+        """meta/stats.json over every episode written."""
+        eps = self.episodes
+        stats = {"action": _stats(np.concatenate([ep.action for ep in eps])),
+                 "observation.state": _stats(np.concatenate([ep.state for ep in eps])),
+                 "timestamp": _stats(np.concatenate([ep.timestamp for ep in eps]))}
+        _write_replacing(self.root / layout.STATS_JSON, json.dumps(stats, indent=2))
+        return self.root
+
+
+def _write_replacing(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    tmp.rename(path)
+
+
 def write_lerobot_v21(
     episodes: list[Episode],
     root: Path,
@@ -53,86 +165,14 @@ def write_lerobot_v21(
     Returns:
         ``root``. A ``calibra_defects.json`` beside meta/ lists the planted defects.
     """
-    root = Path(root)
-    (root / "meta").mkdir(parents=True, exist_ok=True)
-    rng = np.random.default_rng(seed)
-    dim = episodes[0].action.shape[1]
-    names = [f"joint_{i}" for i in range(dim - 1)] + ["gripper"]
-    tasks = sorted({ep.task for ep in episodes})
-    task_index = {t: i for i, t in enumerate(tasks)}
-    chunks_size = 1000
-
-    global_index = 0
-    episode_stats = []
+    writer = LeRobotV21Writer(root, fps, episodes[0].action.shape[1], image_bytes, robot_type, seed)
+    for task in sorted({ep.task for ep in episodes}):  # task indices in name order
+        writer.tasks[task] = len(writer.tasks)
     for ep in episodes:
-        n = len(ep.timestamp)
-        columns = {
-            "action": pa.FixedSizeListArray.from_arrays(pa.array(ep.action.ravel(), pa.float32()), dim),
-            "observation.state": pa.FixedSizeListArray.from_arrays(
-                pa.array(ep.state.ravel(), pa.float32()), dim
-            ),
-            "timestamp": pa.array(ep.timestamp.astype(np.float32)),
-            "frame_index": pa.array(np.arange(n, dtype=np.int64)),
-            "episode_index": pa.array(np.full(n, ep.index, dtype=np.int64)),
-            "index": pa.array(np.arange(global_index, global_index + n, dtype=np.int64)),
-            "task_index": pa.array(np.full(n, task_index[ep.task], dtype=np.int64)),
-        }
-        if image_bytes:
-            columns[IMAGE_KEY] = _image_column(rng, n, image_bytes)
-        global_index += n
-        episode_stats.append({"episode_index": ep.index, "stats": {
-            "action": _stats(ep.action), "observation.state": _stats(ep.state),
-            "timestamp": _stats(ep.timestamp)}})
-        path = root / layout.V21_DATA_PATH.format(
-            episode_chunk=ep.index // chunks_size, episode_index=ep.index
-        )
-        path.parent.mkdir(parents=True, exist_ok=True)
-        pq.write_table(pa.table(columns), path)
-
-    features = {
-        "action": _feature("float32", [dim], names),
-        "observation.state": _feature("float32", [dim], names),
-        "timestamp": _feature("float32", [1], None),
-        "frame_index": _feature("int64", [1], None),
-        "episode_index": _feature("int64", [1], None),
-        "index": _feature("int64", [1], None),
-        "task_index": _feature("int64", [1], None),
-    }
-    if image_bytes:
-        features[IMAGE_KEY] = _feature("image", [64, 64, 3], ["height", "width", "channels"])
-    info = {
-        "codebase_version": "v2.1",
-        "robot_type": robot_type,
-        "total_episodes": len(episodes),
-        "total_frames": global_index,
-        "total_tasks": len(tasks),
-        "total_videos": 0,
-        "total_chunks": (max(ep.index for ep in episodes) // chunks_size) + 1,
-        "chunks_size": chunks_size,
-        "fps": fps,
-        "splits": {"train": f"0:{len(episodes)}"},
-        "data_path": layout.V21_DATA_PATH,
-        "video_path": None,
-        "features": features,
-    }
-    (root / layout.INFO_PATH).write_text(json.dumps(info, indent=2))
-    with open(root / layout.EPISODES_JSONL, "w") as f:
-        for ep in episodes:
-            f.write(json.dumps({"episode_index": ep.index, "tasks": [ep.task], "length": len(ep.timestamp)}))
-            f.write("\n")
-    with open(root / layout.TASKS_JSONL, "w") as f:
-        for t in tasks:
-            f.write(json.dumps({"task_index": task_index[t], "task": t}) + "\n")
-    with open(root / layout.EPISODES_STATS_JSONL, "w") as f:
-        for row in episode_stats:
-            f.write(json.dumps(row) + "\n")
-    all_action = np.concatenate([ep.action for ep in episodes])
-    all_state = np.concatenate([ep.state for ep in episodes])
-    all_ts = np.concatenate([ep.timestamp for ep in episodes])
-    stats = {"action": _stats(all_action), "observation.state": _stats(all_state), "timestamp": _stats(all_ts)}
-    (root / layout.STATS_JSON).write_text(json.dumps(stats, indent=2))
+        writer.add(ep)
+    writer.close()
     manifest = {
         str(ep.index): {"defects": ep.defects, "detail": ep.detail} for ep in episodes if ep.defects
     }
-    (root / "calibra_defects.json").write_text(json.dumps(manifest, indent=2))
-    return root
+    (Path(root) / "calibra_defects.json").write_text(json.dumps(manifest, indent=2))
+    return Path(root)

@@ -1,0 +1,69 @@
+"""Each episode's PASS / WARN / FAIL, for `calibra watch`: certify's own rules and thresholds
+applied to one episode at a time (sql/reports/episode_verdicts.sql), certify's landing findings
+of that episode, and the live checks of its rate and clock. No second definition of anything:
+the metrics are the macros' values in episode_metrics, the thresholds certify_rules.csv's.
+"""
+
+import pyarrow as pa
+
+from calibra.engine import catalog
+from calibra.engine.open import Catalog
+from calibra.reports.audit import POLICY_CHUNKS
+from calibra.reports.certify import finding_remedies, rules
+from calibra.reports.profile import CONTROL_MODES, scalar_metrics
+from calibra.reports.query import run_sql
+
+LEROBOT_TOLERANCE_S = 1e-4  # LeRobotDataset's default tolerance_s
+VERDICTS = ("PASS", "WARN", "FAIL")
+
+
+def _drop_command(source: str, episodes: list[int]) -> str:
+    return f"calibra fix {source} --out FIXED --drop-episodes {','.join(map(str, episodes))}"
+
+
+def episode_verdicts(cat: Catalog, episodes: list[int], policy: str | None = None, control_mode: str | None = None,
+                     tolerance_s: float = LEROBOT_TOLERANCE_S) -> list[dict]:
+    """One verdict per episode of ``episodes``, in order: ``verdict``, the ``headline`` check
+    (the worst; its metric, value and message), every failing or warning ``check``, the remedies,
+    the episode's frames, effective rate and distance to its nearest neighbour, and the command
+    that drops it."""
+    if not episodes:
+        return []
+    mode = control_mode or cat.info.get("control_mode")
+    mode = mode if mode in CONTROL_MODES else "position"
+    cat.con.register("certify_rules", pa.Table.from_pylist(rules()))
+    try:
+        sql = catalog.render("reports/episode_verdicts", metric_columns=scalar_metrics(cat))
+        checks = run_sql(cat.con, sql, {"episodes": episodes, "chunk": POLICY_CHUNKS.get(policy, 0),
+                                        "control_mode": mode, "policy": policy or "", "fps": cat.info.get("fps") or 0,
+                                        "tolerance_s": tolerance_s}).to_pylist()
+    finally:
+        cat.con.unregister("certify_rules")
+    remedies = finding_remedies()
+    findings = run_sql(cat.con, "SELECT episode_index, metric, severity, message FROM flags WHERE source = 'landing' "
+                                "AND list_contains($episodes, episode_index) AND severity IN ('critical', 'warning')",
+                       {"episodes": episodes}).to_pylist()
+    for f in findings:
+        checks.append({"episode_index": f["episode_index"], "check": f["metric"], "metric": f["metric"], "value": None,
+                       "outcome": "fail" if f["severity"] == "critical" else "warn", "threshold": None,
+                       "remediation": remedies.get(f["metric"], f"Investigate: {f['message']}"),
+                       "message": f["message"]})
+    facts = {r["episode_index"]: r for r in run_sql(
+        cat.con, "SELECT e.episode_index, e.n_frames, m.median_dt_s, n.nearest_distance FROM episodes e "
+                 "JOIN episode_metrics m USING (episode_index) LEFT JOIN episode_neighbours n USING (episode_index) "
+                 "WHERE list_contains($episodes, e.episode_index)", {"episodes": episodes}).to_pylist()}
+    out = []
+    for e in episodes:
+        mine = [c for c in checks if c["episode_index"] == e and c["outcome"] in ("fail", "warn")]
+        mine.sort(key=lambda c: c["outcome"] != "fail")
+        verdict = "FAIL" if any(c["outcome"] == "fail" for c in mine) else "WARN" if mine else "PASS"
+        fact = facts.get(e, {})
+        dt = fact.get("median_dt_s")
+        remediation = list(dict.fromkeys(c["remediation"] for c in mine))
+        out.append({"episode_index": e, "verdict": verdict, "headline": mine[0] if mine else None,
+                    "checks": [{k: c[k] for k in ("check", "metric", "value", "outcome", "threshold", "message")}
+                               for c in mine],
+                    "remediation": remediation, "n_frames": fact.get("n_frames"),
+                    "rate_hz": 1 / dt if dt else None, "nearest_distance": fact.get("nearest_distance"),
+                    "drop_command": _drop_command(cat.info["source"], [e]) if mine else None})
+    return out

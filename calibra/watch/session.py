@@ -1,0 +1,178 @@
+"""A watch session: the recording folder's files followed (OS file events through watchdog
+where it is installed, polling otherwise), and, each time what changed is complete, the folder
+landed again (incrementally: only the new episodes are computed) and each new episode given its
+verdict by calibra.reports.episode_verdict, the same rules and thresholds as certify.
+
+Events go to ``emit(kind, data)``: started, waiting (a file is not finished: said once per file
+and reason), verdict, error (the folder could not be landed as it stands), stale, summary.
+"""
+
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from calibra.dataset import open_dataset
+from calibra.errors import CalibraError
+from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S
+from calibra.watch import files
+
+
+@dataclass
+class WatchOptions:
+    workspace: str | None = None
+    action_key: str | None = None
+    state_key: str | None = None
+    source_options: dict = field(default_factory=dict)
+    policy: str | None = None
+    control_mode: str | None = None
+    tolerance_s: float = LEROBOT_TOLERANCE_S
+    settle_s: float = 0.3  # a file unchanged this long, and reading as finished, is complete
+    poll_s: float = 0.2  # how often to look without file events
+    stale_after_s: float | None = 600.0
+    from_start: bool = False  # a verdict for the episodes already there, too
+
+
+def _observer(root: Path, wake: threading.Event):
+    """A watchdog observer that sets ``wake`` on any change under ``root``; None without watchdog."""
+    try:
+        from watchdog.events import FileSystemEventHandler
+        from watchdog.observers import Observer
+    except ImportError:
+        return None
+    where = root if root.is_dir() else root.parent
+    if not where.is_dir():
+        return None
+
+    class Wake(FileSystemEventHandler):
+        def on_any_event(self, event):
+            wake.set()
+
+    observer = Observer()
+    observer.schedule(Wake(), str(where), recursive=True)
+    observer.daemon = True
+    observer.start()
+    return observer
+
+
+class Session:
+    def __init__(self, root: Path, options: WatchOptions, emit):
+        self.root, self.options, self.emit = Path(root), options, emit
+        self.seen: set[int] = set()
+        self.verdicts: list[dict] = []
+        self.wake = threading.Event()
+        self.stop = threading.Event()
+        self._said: set[tuple] = set()
+        self._changed_at: dict[Path, float] = {}
+        self._last: dict = {}
+        self._landed: dict | None = None
+        self.started_at = time.monotonic()
+        self.last_episode_at = self.started_at
+        self._stale_said = False
+
+    def _verdicts(self, fresh: bool) -> None:
+        o = self.options
+        ds = open_dataset(str(self.root), o.workspace, o.action_key, o.state_key,
+                          source_options=o.source_options)
+        try:
+            episodes = ds.sql("SELECT episode_index FROM episodes ORDER BY episode_index")["episode_index"].to_list()
+            new = [e for e in episodes if e not in self.seen]
+            verdicts = ds.episode_verdicts(new, o.policy, o.control_mode, o.tolerance_s)
+        finally:
+            ds.close()  # before the next landing replaces the catalog (DuckDB keeps one per path)
+        self.seen.update(new)
+        if fresh and not o.from_start:
+            counts = {v: sum(1 for x in verdicts if x["verdict"] == v) for v in ("PASS", "WARN", "FAIL")}
+            self.emit("started", {"path": str(self.root), "existing": len(new), "existing_verdicts": counts})
+            return
+        if fresh:
+            self.emit("started", {"path": str(self.root), "existing": 0, "existing_verdicts": {}})
+        for v in verdicts:
+            self.verdicts.append(v)
+            self.emit("verdict", v)
+        if verdicts:
+            self.last_episode_at, self._stale_said = time.monotonic(), False
+
+    def _say_once(self, kind: str, key: tuple, data: dict) -> None:
+        if key not in self._said:
+            self._said.add(key)
+            self.emit(kind, data)
+
+    def _complete(self, pending: list[Path]) -> bool:
+        for p in pending:
+            why = files.unfinished(p)
+            if why:
+                self._say_once("waiting", (p, why), {"file": str(p.relative_to(self.root) if p != self.root else p),
+                                                     "why": why})
+                return False
+        if files.is_lerobot(self.root):
+            why = files.lerobot_disagreement(self.root)
+            if why:
+                self._say_once("waiting", ("meta", why), {"file": "meta/", "why": why})
+                return False
+        return True
+
+    def step(self) -> float:
+        """Look once; land and judge what is complete. Returns how long to wait before looking again."""
+        now = time.monotonic()
+        snap = files.stat(files.recording_files(self.root))
+        for p, s in snap.items():
+            if self._last.get(p) != s:
+                self._changed_at[p] = now
+        self._last = snap
+        if snap and snap != self._landed:
+            pending = [p for p in snap if self._landed is None or self._landed.get(p) != snap[p]]
+            settling = [self._changed_at[p] + self.options.settle_s - now for p in pending]
+            if max(settling, default=0) > 0:
+                return max(settling)
+            if self._complete(pending):
+                fresh = self._landed is None
+                try:
+                    self._verdicts(fresh)
+                except CalibraError as exc:
+                    self._say_once("error", ("error", str(exc)), {"error": str(exc)})
+                self._landed = snap
+        elif self._landed is None and not snap:
+            self._say_once("waiting", ("nothing",), {"file": str(self.root), "why": "holds no recording yet"})
+        stale = self.options.stale_after_s
+        if stale and not self._stale_said and now - self.last_episode_at > stale and self._landed is not None:
+            self._stale_said = True
+            self.emit("stale", {"seconds": round(now - self.last_episode_at, 1)})
+        return self.options.poll_s
+
+    def run(self, stop_after: int | None = None, timeout_s: float | None = None, until=None) -> dict:
+        """Watch until Ctrl-C, ``stop_after`` new verdicts, ``timeout_s`` seconds, ``until()`` is
+        true or ``stop`` is set; returns (and emits) the session's summary."""
+        observer = _observer(self.root, self.wake)
+        interrupted = False
+        try:
+            while not self.stop.is_set():
+                if stop_after is not None and len(self.verdicts) >= stop_after:
+                    break
+                if timeout_s is not None and time.monotonic() - self.started_at > timeout_s:
+                    break
+                if until is not None and until(self):
+                    break
+                wait = self.step()
+                if observer is None or wait < self.options.poll_s:
+                    time.sleep(max(0.0, min(wait, self.options.poll_s)))
+                else:  # file events: sleep until one comes (at most a second, for the staleness guard)
+                    self.wake.wait(1.0)
+                self.wake.clear()
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            if observer is not None:
+                observer.stop()
+        summary = self.summary(interrupted)
+        self.emit("summary", summary)
+        return summary
+
+    def summary(self, interrupted: bool = False) -> dict:
+        by = {v: [x["episode_index"] for x in self.verdicts if x["verdict"] == v] for v in ("PASS", "WARN", "FAIL")}
+        return {"path": str(self.root), "seconds": round(time.monotonic() - self.started_at, 1),
+                "episodes": len(self.verdicts), "pass": len(by["PASS"]), "warn": len(by["WARN"]),
+                "fail": len(by["FAIL"]), "failed_episodes": by["FAIL"], "warned_episodes": by["WARN"],
+                "drop_command": (f"calibra fix {self.root} --out FIXED --drop-episodes "
+                                 f"{','.join(map(str, by['FAIL']))}") if by["FAIL"] else None,
+                "interrupted": interrupted}
