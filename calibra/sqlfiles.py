@@ -1,5 +1,6 @@
 """The SQL of sql/: jinja2 templates, rendered with a few filters for identifiers and literals."""
 
+import math
 from pathlib import Path
 
 import jinja2
@@ -17,6 +18,12 @@ def literal(text) -> str:
     return "'" + str(text).replace("'", "''") + "'"
 
 
+def number(value) -> str:
+    """A DOUBLE literal: NaN and infinities (a dataset's stats of data holding NaN) spelled as DuckDB reads them."""
+    value = float(value)
+    return repr(value) if math.isfinite(value) else f"'{value}'::DOUBLE"
+
+
 def sql_list(items) -> str:
     return "[" + ", ".join(literal(i) for i in items) + "]"
 
@@ -30,7 +37,7 @@ _env = jinja2.Environment(
     undefined=jinja2.StrictUndefined,
     keep_trailing_newline=True,
 )
-_env.filters.update(ident=ident, sql_list=sql_list, path_literal=path_literal, literal=literal)
+_env.filters.update(ident=ident, sql_list=sql_list, path_literal=path_literal, literal=literal, number=number)
 
 
 def render(name: str, **context) -> str:

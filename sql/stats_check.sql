@@ -4,8 +4,8 @@
 CREATE OR REPLACE VIEW stats_check AS
 WITH declared AS (
     SELECT * FROM (VALUES {% for role, stats in declared_stats.items() %}{% for i in range(stats['min'] | length) %}
-        ({{ role | literal }}, {{ i + 1 }}, {{ stats['min'][i] }}::DOUBLE, {{ stats['max'][i] }}::DOUBLE,
-         {{ stats['mean'][i] }}::DOUBLE, {{ stats['std'][i] }}::DOUBLE),{% endfor %}{% endfor %}
+        ({{ role | literal }}, {{ i + 1 }}, {{ stats['min'][i] | number }}::DOUBLE, {{ stats['max'][i] | number }}::DOUBLE,
+         {{ stats['mean'][i] | number }}::DOUBLE, {{ stats['std'][i] | number }}::DOUBLE),{% endfor %}{% endfor %}
         (NULL, NULL, NULL::DOUBLE, NULL::DOUBLE, NULL::DOUBLE, NULL::DOUBLE))
         v(role, dim, declared_low, declared_high, declared_mean, declared_std)
     WHERE role IS NOT NULL

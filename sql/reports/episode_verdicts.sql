@@ -34,6 +34,9 @@ judged AS (
     SELECT m.episode_index, r.rule, r.metric, r.direction, r.warn, r.fail, r.remediation, m.value,
            CASE
                WHEN m.value IS NULL OR NOT isfinite(m.value) THEN 'unmeasured'
+               -- One near-duplicate, failed or short episode is what a dataset's fraction counts,
+               -- not a broken recording: it warns, whatever the fraction's failure threshold.
+               WHEN r.statistic = 'dataset' AND m.value > 0 THEN 'warn'
                WHEN r.direction = 'above' AND m.value > r.fail THEN 'fail'
                WHEN r.direction = 'below' AND m.value < r.fail THEN 'fail'
                WHEN r.direction = 'above' AND m.value > r.warn THEN 'warn'
