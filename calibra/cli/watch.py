@@ -141,7 +141,7 @@ def watch(
     stale_after: Annotated[str, typer.Option("--stale-after", help="Warn once when no new episode comes for "
                                                                    "this long (30s, 10m, 1h; off).")] = "10m",
     settle_s: Annotated[float, typer.Option("--settle-s", min=0.0, help="A file unchanged this long (and "
-                                                                        "reading as finished) is complete.")] = 0.3,
+                                                                        "reading as finished) is complete.")] = 0.2,
     from_start: Annotated[bool, typer.Option("--from-start", help="Also judge the episodes already "
                                                                   "there.")] = False,
     stop_after: Annotated[int | None, typer.Option("--stop-after", min=1, help="Stop after this many "

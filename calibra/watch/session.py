@@ -27,7 +27,7 @@ class WatchOptions:
     policy: str | None = None
     control_mode: str | None = None
     tolerance_s: float = LEROBOT_TOLERANCE_S
-    settle_s: float = 0.3  # a file unchanged this long, and reading as finished, is complete
+    settle_s: float = 0.2  # a file unchanged this long, and reading as finished, is complete
     poll_s: float = 0.2  # how often to look without file events
     stale_after_s: float | None = 600.0
     from_start: bool = False  # a verdict for the episodes already there, too
@@ -40,16 +40,15 @@ def _observer(root: Path, wake: threading.Event):
         from watchdog.observers import Observer
     except ImportError:
         return None
-    where = root if root.is_dir() else root.parent
-    if not where.is_dir():
-        return None
+    if not root.is_dir():
+        return None  # a file, or a folder not there yet: polled (the session tries again once it exists)
 
     class Wake(FileSystemEventHandler):
         def on_any_event(self, event):
             wake.set()
 
     observer = Observer()
-    observer.schedule(Wake(), str(where), recursive=True)
+    observer.schedule(Wake(), str(root), recursive=True)
     observer.daemon = True
     observer.start()
     return observer
@@ -112,8 +111,9 @@ class Session:
                 return False
         return True
 
-    def step(self) -> float:
-        """Look once; land and judge what is complete. Returns how long to wait before looking again."""
+    def step(self) -> float | None:
+        """Look once; land and judge what is complete. Returns how long until a changed file has
+        settled, or None when nothing is waiting (then the next look waits for a file event)."""
         now = time.monotonic()
         snap = files.stat(files.recording_files(self.root))
         for p, s in snap.items():
@@ -132,13 +132,15 @@ class Session:
                 except CalibraError as exc:
                     self._say_once("error", ("error", str(exc)), {"error": str(exc)})
                 self._landed = snap
+            else:
+                return self.options.poll_s  # complete in size, not yet in content: look again soon
         elif self._landed is None and not snap:
             self._say_once("waiting", ("nothing",), {"file": str(self.root), "why": "holds no recording yet"})
         stale = self.options.stale_after_s
         if stale and not self._stale_said and now - self.last_episode_at > stale and self._landed is not None:
             self._stale_said = True
             self.emit("stale", {"seconds": round(now - self.last_episode_at, 1)})
-        return self.options.poll_s
+        return None
 
     def run(self, stop_after: int | None = None, timeout_s: float | None = None, until=None) -> dict:
         """Watch until Ctrl-C, ``stop_after`` new verdicts, ``timeout_s`` seconds, ``until()`` is
@@ -153,12 +155,16 @@ class Session:
                     break
                 if until is not None and until(self):
                     break
+                self.wake.clear()
+                if observer is None and self.root.is_dir():
+                    observer = _observer(self.root, self.wake)
                 wait = self.step()
-                if observer is None or wait < self.options.poll_s:
-                    time.sleep(max(0.0, min(wait, self.options.poll_s)))
+                if wait is not None:  # a file is settling: look again when it has
+                    time.sleep(max(0.01, wait))
+                elif observer is None:
+                    time.sleep(self.options.poll_s)
                 else:  # file events: sleep until one comes (at most a second, for the staleness guard)
                     self.wake.wait(1.0)
-                self.wake.clear()
         except KeyboardInterrupt:
             interrupted = True
         finally:
