@@ -16,6 +16,7 @@ import pyarrow.parquet as pq
 
 from calibra import sqlfiles
 from calibra.adapters import lerobot_layout as layout
+from calibra.adapters import lerobot_videos
 from calibra.adapters.base import (
     CRITICAL,
     INFO,
@@ -351,6 +352,7 @@ def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str
 
     _compare_with_meta(info, declared, by_episode, findings)
     _check_global_index(rows, findings)
+    findings += lerobot_videos.frame_findings(root, info, version, {e: v["n"] for e, v in by_episode.items()}, fps)
 
     episode_ids = sorted(by_episode)
     table = pa.table({

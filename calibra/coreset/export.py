@@ -20,6 +20,7 @@ import pyarrow.parquet as pq
 
 from calibra.adapters import canonical
 from calibra.adapters import lerobot_layout as layout
+from calibra.adapters.lerobot_videos import video_ranges
 from calibra.engine import catalog
 from calibra.engine import workspace as ws
 from calibra.engine.open import Catalog
@@ -201,17 +202,6 @@ def _tasks(root: Path, version: str) -> list[tuple[int, str]]:
                 row = json.loads(line)
                 out.append((int(row["task_index"]), str(row["task"])))
     return sorted(out)
-
-
-def video_ranges(root: Path) -> dict[int, dict]:
-    """episode_index -> its videos/<key>/... columns in the source's meta/episodes (v3.0)."""
-    out = {}
-    for p in sorted((root / layout.EPISODES_DIR).rglob("*.parquet")):
-        t = pq.read_table(p)
-        cols = [c for c in t.column_names if c.startswith("videos/")]
-        for row in t.select(["episode_index", *cols]).to_pylist():
-            out[int(row.pop("episode_index"))] = row
-    return out
 
 
 def check_destination(out, version: str | None, flag: str = "--export folder") -> Path:

@@ -5,25 +5,14 @@ import json
 from pathlib import Path
 
 from calibra.adapters import lerobot_layout as layout
-from calibra.coreset.export import video_ranges
-
-
-def _video_path(info: dict, key: str, version: str, episode: int, ranges: dict) -> str:
-    chunks = info.get("chunks_size") or 1000
-    r = ranges.get(episode) or {}
-    default = (layout.V30_VIDEO_PATH if version == "v3.0" else layout.V21_VIDEO_PATH)
-    # Every key either layout's template may name: some v2.1 datasets carry v3.0-style keys.
-    return (info.get("video_path") or default).format(
-        video_key=key, episode_chunk=episode // chunks, episode_index=episode,
-        chunk_index=r.get(f"videos/{key}/chunk_index", episode // chunks) or 0,
-        file_index=r.get(f"videos/{key}/file_index") or 0)
+from calibra.adapters.lerobot_videos import video_keys, video_path, video_ranges
 
 
 def missing_videos(root: Path, info: dict, version: str, episodes: list[int]) -> dict[str, list[int]]:
     """video key -> the episodes of ``episodes`` whose video file is not there."""
     ranges = video_ranges(root) if version == "v3.0" else {}
-    keys = [k for k, f in (info.get("features") or {}).items() if f.get("dtype") == "video"]
-    return {k: [e for e in episodes if not (root / _video_path(info, k, version, e, ranges)).is_file()]
+    keys = video_keys(info)
+    return {k: [e for e in episodes if not (root / video_path(info, k, version, e, ranges)).is_file()]
             for k in keys}
 
 
