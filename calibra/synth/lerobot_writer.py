@@ -39,8 +39,10 @@ class LeRobotV21Writer:
     watcher sees each episode complete, never half of one."""
 
     def __init__(self, root: Path, fps: float, dim: int, image_bytes: int = 0,
-                 robot_type: str = "calibra_sim_arm", seed: int = 0, chunks_size: int = 1000):
+                 robot_type: str = "calibra_sim_arm", seed: int = 0, chunks_size: int = 1000,
+                 state_dim: int | None = None):
         self.root, self.fps, self.dim, self.image_bytes = Path(root), fps, dim, image_bytes
+        self.state_dim = dim if state_dim is None else state_dim
         self.robot_type, self.chunks_size = robot_type, chunks_size
         self.rng = np.random.default_rng(seed)
         self.names = [f"joint_{i}" for i in range(dim - 1)] + ["gripper"]
@@ -57,7 +59,7 @@ class LeRobotV21Writer:
         columns = {
             "action": pa.FixedSizeListArray.from_arrays(pa.array(ep.action.ravel(), pa.float32()), self.dim),
             "observation.state": pa.FixedSizeListArray.from_arrays(pa.array(ep.state.ravel(), pa.float32()),
-                                                                   self.dim),
+                                                                   self.state_dim),
             "timestamp": pa.array(ep.timestamp.astype(np.float32)),
             "frame_index": pa.array(np.arange(n, dtype=np.int64)),
             "episode_index": pa.array(np.full(n, ep.index, dtype=np.int64)),
@@ -102,7 +104,8 @@ class LeRobotV21Writer:
     def info(self) -> dict:
         features = {
             "action": _feature("float32", [self.dim], self.names),
-            "observation.state": _feature("float32", [self.dim], self.names),
+            "observation.state": _feature("float32", [self.state_dim],
+                                          self.names if self.state_dim == self.dim else None),
             "timestamp": _feature("float32", [1], None),
             "frame_index": _feature("int64", [1], None),
             "episode_index": _feature("int64", [1], None),

@@ -17,6 +17,8 @@ from calibra.errors import CalibraError
 from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S
 from calibra.watch import files
 
+META_PATIENCE_S = 2.0  # how long meta/ may disagree with the data while nothing is written
+
 
 @dataclass
 class WatchOptions:
@@ -106,9 +108,12 @@ class Session:
                 return False
         if files.is_lerobot(self.root):
             why = files.lerobot_disagreement(self.root)
-            if why:
+            quiet = time.monotonic() - max(self._changed_at.values(), default=0.0)
+            if why and quiet < META_PATIENCE_S:
                 self._say_once("waiting", ("meta", why), {"file": "meta/", "why": why})
                 return False
+            # Still disagreeing with nothing written for a while: not a recorder between two
+            # writes but the dataset as it is; the landing's findings say what disagrees.
         return True
 
     def step(self) -> float | None:
@@ -116,8 +121,11 @@ class Session:
         settled, or None when nothing is waiting (then the next look waits for a file event)."""
         now = time.monotonic()
         snap = files.stat(files.recording_files(self.root))
+        wall = time.time()
         for p, s in snap.items():
-            if self._last.get(p) != s:
+            if p not in self._last:  # first seen: it last changed at its modification time
+                self._changed_at[p] = now - max(0.0, wall - s[1] / 1e9)
+            elif self._last[p] != s:
                 self._changed_at[p] = now
         self._last = snap
         if snap and snap != self._landed:

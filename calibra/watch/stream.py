@@ -71,10 +71,12 @@ class StreamRecorder:
         except (TypeError, ValueError):
             raise self._problem(f"episode {self.current}: every frame needs numbers of one length") from None
         if self.writer is None:
-            self.writer = LeRobotV21Writer(self.root, self.fps, action.shape[1], robot_type="streamed")
-        if action.shape[1] != self.writer.dim or state.shape[1] != self.writer.dim:
+            self.writer = LeRobotV21Writer(self.root, self.fps, action.shape[1], robot_type="streamed",
+                                           state_dim=state.shape[1])
+        if action.shape[1] != self.writer.dim or state.shape[1] != self.writer.state_dim:
             raise self._problem(f"episode {self.current}: {action.shape[1]} action and {state.shape[1]} state "
-                                f"values per frame, the stream started with {self.writer.dim}")
+                                f"values per frame, the stream started with {self.writer.dim} and "
+                                f"{self.writer.state_dim}")
         self.writer.add(Episode(self.current, self.task, t - t[0], action, state))
         self.written.append(self.current)
         self.current, self.frames, self.task = None, [], DEFAULT_TASK

@@ -218,3 +218,87 @@ def test_stream_records_and_judges_episodes_from_json_lines(tmp_path):
     bad = CliRunner().invoke(app, ["watch", str(tmp_path / "other"), "--stream", "--workspace",
                                    str(tmp_path / "ws")], input='{"episode": "x"}\n')
     assert bad.exit_code == 3 and "stdin line 1" in bad.output and "Traceback" not in bad.output
+
+
+def test_mcap_bags_one_per_episode(tmp_path):
+    from calibra.synth import mcap_writer
+
+    root, eps = tmp_path / "bags", _episodes()
+    root.mkdir()
+
+    def record():
+        for ep in eps:
+            mcap_writer.write_bag([ep], root / f"episode_{ep.index:03d}.mcap")
+            time.sleep(0.3)
+
+    events = _watch(root, tmp_path / "ws", record, N, source_options={"fps": FPS})
+    by = {d["episode_index"]: d for kind, d in events if kind == "verdict"}
+    assert sorted(by) == list(range(N)) and not [d for kind, d in events if kind == "error"]
+    assert by[DROPPED]["verdict"] == "FAIL" and by[DROPPED]["headline"]["check"] == "dropped_frames"
+
+
+def test_robomimic_demos_appended_to_one_file(tmp_path):
+    import h5py
+
+    path, eps = tmp_path / "demos.hdf5", _episodes()
+
+    def record():
+        for ep in eps:
+            with h5py.File(path, "a") as f:  # the file is locked while a demo is appended
+                demo = f.require_group("data").create_group(f"demo_{ep.index}")
+                demo.attrs["num_samples"] = len(ep.action)
+                demo.create_dataset("actions", data=ep.action)
+                time.sleep(0.2)
+                demo.create_dataset("obs/joint_pos", data=ep.state)
+            time.sleep(0.3)
+
+    events = _watch(path, tmp_path / "ws", record, N, source_options={"fps": FPS})
+    by = {d["episode_index"]: d for kind, d in events if kind == "verdict"}
+    assert sorted(by) == list(range(N)) and not [d for kind, d in events if kind == "error"]
+    assert by[NAN]["verdict"] == "FAIL" and by[NAN]["headline"]["check"] == "nan_values"
+
+
+def test_staleness_warns_once_and_ctrl_c_ends_with_a_summary(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    root, eps = tmp_path / "rec", _episodes()
+    writer = LeRobotV21Writer(root, FPS, 6)
+    for ep in eps[:2]:
+        writer.add(ep)
+    watch = subprocess.Popen([sys.executable, "-m", "calibra", "watch", str(root), "--workspace", str(tmp_path / "ws"),
+                              "--stale-after", "1s", "--json"], stdout=subprocess.PIPE, text=True)
+    events = []
+    try:
+        for text in watch.stdout:
+            events.append(json.loads(text))
+            if events[-1]["event"] == "started":
+                writer.add(eps[2])
+            if events[-1]["event"] == "verdict":
+                time.sleep(3)  # no new episode for three times --stale-after
+                watch.send_signal(signal.SIGINT)
+    finally:
+        watch.wait(30)
+    kinds = [e["event"] for e in events]
+    assert kinds.count("verdict") == 1 and kinds.count("stale") == 1, kinds
+    assert kinds[-1] == "summary" and events[-1]["interrupted"] and events[-1]["episodes"] == 1
+    assert watch.returncode == 2  # episode 2, the one it judged, drops frames: FAIL
+
+
+def test_the_example_recorder_integration_streams_a_real_dataset(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from tests.conftest import NO_SHARED_DATA, SHARED_DATA
+
+    if not SHARED_DATA.is_dir():
+        pytest.skip(NO_SHARED_DATA)
+    script = Path(__file__).resolve().parents[2] / "docs" / "examples" / "stream_from_recorder.py"
+    env = {**__import__("os").environ, "CALIBRA_HOME": str(tmp_path / "ws")}
+    done = subprocess.run([sys.executable, str(script), str(SHARED_DATA / "lerobot_v30_so101_record_test"),
+                           str(tmp_path / "streamed")], capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode in (0, 1, 2), done.stderr[-2000:]
+    assert [ln.split("]")[0] for ln in done.stdout.splitlines() if ln.startswith("[")] == ["[0", "[1", "[2", "[3"]
+    assert "session: 4 episodes" in done.stdout

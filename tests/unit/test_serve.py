@@ -1,6 +1,7 @@
 """calibra serve's API on generated datasets: every endpoint answers the library's report, the SQL
 endpoint can neither write nor read a file nor run forever, bodies and results are bounded."""
 
+import sys
 import time
 
 import pytest
@@ -140,3 +141,31 @@ def test_concurrent_requests_all_answer(served):
     with ThreadPoolExecutor(8) as pool:
         codes = list(pool.map(lambda p: client.get(p).status_code, paths))
     assert codes == [200] * len(paths)
+
+
+def test_the_command_binds_localhost_and_warns_for_another_host(tmp_path, monkeypatch):
+    import uvicorn
+    from typer.testing import CliRunner
+
+    from calibra.cli.main import app
+
+    bound = []
+    monkeypatch.setattr(uvicorn, "run", lambda application, host, port, **_: bound.append((host, port)))
+    result = CliRunner().invoke(app, ["serve", "--workspace", str(tmp_path / "ws")])
+    assert result.exit_code == 0 and bound[-1] == ("127.0.0.1", 7842)
+    assert "warning" not in result.output
+    result = CliRunner().invoke(app, ["serve", "--host", "0.0.0.0", "--port", "9000", "--workspace",
+                                      str(tmp_path / "ws")])
+    assert result.exit_code == 0 and bound[-1] == ("0.0.0.0", 9000)
+    assert "warning: binding 0.0.0.0" in result.output and "no authentication" in result.output
+
+
+def test_without_the_extra_serve_says_so_in_one_line(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from calibra.cli.main import app
+
+    monkeypatch.setitem(sys.modules, "uvicorn", None)
+    result = CliRunner().invoke(app, ["serve", "--workspace", str(tmp_path / "ws")])
+    assert result.exit_code == 3 and "pip install 'calibra-robotics[serve]'" in result.output
+    assert len(result.output.strip().splitlines()) == 1

@@ -1,0 +1,85 @@
+"""What watch counts as a finished file, its durations, and a session without watchdog (polling)."""
+
+import io
+import sys
+import threading
+import time
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from calibra.cli.watch import parse_duration
+from calibra.errors import BadInput
+from calibra.synth import simulate_dataset
+from calibra.synth.lerobot_writer import LeRobotV21Writer
+from calibra.watch import files
+from calibra.watch.session import Session, WatchOptions
+
+
+def test_unfinished_files_are_told_from_finished_ones(tmp_path):
+    buf = io.BytesIO()
+    pq.write_table(pa.table({"x": list(range(100))}), buf)
+    whole, half = tmp_path / "a.parquet", tmp_path / "b.parquet"
+    whole.write_bytes(buf.getvalue())
+    half.write_bytes(buf.getvalue()[:300])
+    assert files.unfinished(whole) is None and "footer" in files.unfinished(half)
+    (tmp_path / "a.json").write_text('{"total_episodes": 3}')
+    (tmp_path / "b.json").write_text('{"total_epis')
+    assert files.unfinished(tmp_path / "a.json") is None and files.unfinished(tmp_path / "b.json")
+    (tmp_path / "a.jsonl").write_text('{"a": 1}\n{"a": 2}\n')
+    (tmp_path / "b.jsonl").write_text('{"a": 1}\n{"a": ')
+    assert files.unfinished(tmp_path / "a.jsonl") is None and "inside a line" in files.unfinished(tmp_path / "b.jsonl")
+    (tmp_path / "bag.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\0" * 64)
+    assert "footer" in files.unfinished(tmp_path / "bag.mcap")
+    (tmp_path / "bag.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\0" * 64 + b"\x89MCAP0\r\n")
+    assert files.unfinished(tmp_path / "bag.mcap") is None
+
+
+def test_lerobot_meta_must_agree_with_its_data(tmp_path):
+    eps = simulate_dataset(3, 40, 4, 30.0, seed=1, defects={})
+    writer = LeRobotV21Writer(tmp_path / "rec", 30.0, 4)
+    writer.add(eps[0])
+    assert files.lerobot_disagreement(tmp_path / "rec") is None
+    table = writer.table(eps[1])
+    path = writer.path(eps[1])
+    pq.write_table(table, path)  # the frames are there, meta/ not yet
+    assert "declares 1 episodes, data/ holds 2 files" in files.lerobot_disagreement(tmp_path / "rec")
+    writer.record(eps[1])
+    assert files.lerobot_disagreement(tmp_path / "rec") is None
+
+
+@pytest.mark.parametrize(("text", "seconds"), [("30s", 30), ("10m", 600), ("1h", 3600), ("2.5", 2.5), ("off", None)])
+def test_durations(text, seconds):
+    assert parse_duration(text, "--stale-after") == seconds
+
+
+def test_a_bad_duration_is_bad_input():
+    with pytest.raises(BadInput, match="--timeout takes a duration"):
+        parse_duration("ten minutes", "--timeout")
+
+
+def test_without_watchdog_the_session_polls(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "watchdog", None)
+    monkeypatch.setitem(sys.modules, "watchdog.observers", None)
+    eps = simulate_dataset(3, 60, 4, 30.0, seed=2, defects={})
+    root = tmp_path / "rec"
+    writer = LeRobotV21Writer(root, 30.0, 4)
+    writer.add(eps[0])
+    events = []
+    session = Session(root, WatchOptions(workspace=str(tmp_path / "ws"), settle_s=0.1, poll_s=0.05,
+                                         stale_after_s=None), lambda kind, data: events.append((kind, data)))
+
+    def record():
+        time.sleep(1.0)
+        for ep in eps[1:]:
+            writer.add(ep)
+            time.sleep(0.3)
+
+    thread = threading.Thread(target=record)
+    thread.start()
+    session.run(stop_after=2, timeout_s=60)
+    thread.join()
+    assert [d["episode_index"] for kind, d in events if kind == "verdict"] == [1, 2]
+    assert events[0] == ("started", {"path": str(root), "existing": 1,
+                                     "existing_verdicts": events[0][1]["existing_verdicts"]})
