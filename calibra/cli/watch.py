@@ -112,7 +112,7 @@ def _stream_into(path: Path, fps: float, session, failure: list) -> threading.Th
             for text in sys.stdin:
                 recorder.feed(text)
             recorder.close()
-        except BadInput as exc:
+        except Exception as exc:  # noqa: BLE001 - raised again on the main thread, where the command reports it
             failure.append(exc)
         finally:
             session.stream_done = True

@@ -242,9 +242,19 @@ def test_robomimic_demos_appended_to_one_file(tmp_path):
 
     path, eps = tmp_path / "demos.hdf5", _episodes()
 
+    def opened():
+        # The watcher reads the file between demos and HDF5 locks it while it does: a recorder
+        # that reopens the file per demo waits for it (Isaac Lab's keeps it open throughout).
+        for _ in range(200):
+            try:
+                return h5py.File(path, "a")
+            except OSError:
+                time.sleep(0.05)
+        raise TimeoutError(path)
+
     def record():
         for ep in eps:
-            with h5py.File(path, "a") as f:  # the file is locked while a demo is appended
+            with opened() as f:  # the file is locked while a demo is appended
                 demo = f.require_group("data").create_group(f"demo_{ep.index}")
                 demo.attrs["num_samples"] = len(ep.action)
                 demo.create_dataset("actions", data=ep.action)

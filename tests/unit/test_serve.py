@@ -169,3 +169,22 @@ def test_without_the_extra_serve_says_so_in_one_line(tmp_path, monkeypatch):
     result = CliRunner().invoke(app, ["serve", "--workspace", str(tmp_path / "ws")])
     assert result.exit_code == 3 and "pip install 'calibra-robotics[serve]'" in result.output
     assert len(result.output.strip().splitlines()) == 1
+
+
+def test_history_of_scheduled_audits_is_served(make_dataset, tmp_path):
+    from typer.testing import CliRunner
+
+    from calibra.cli.main import app
+
+    root = make_dataset(n_episodes=5, seed=8)
+    project = tmp_path / "lab"
+    project.mkdir()
+    assert CliRunner().invoke(app, ["init", str(project), "--dataset", f"arm={root}"]).exit_code == 0
+    for _ in range(2):
+        assert CliRunner().invoke(app, ["run", str(project)]).exit_code in (0, 1)
+    with TestClient(create_app(project / ".calibra")) as client:
+        name = client.get("/api/v1/datasets").json()[0]["name"]
+        rows = client.get(f"/api/v1/datasets/{name}/history").json()
+    assert len({r["run_id"] for r in rows}) == 2
+    assert {"started_at", "score", "verdict", "metric", "mean"} <= set(rows[0])
+    assert any(r["metric"] == "jerk_spike_rate" for r in rows)
