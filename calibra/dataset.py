@@ -114,6 +114,19 @@ class Dataset:
         return episode_verdicts(self._cat, episodes, policy, control_mode,
                                 LEROBOT_TOLERANCE_S if tolerance_s is None else tolerance_s)
 
+    def predict(self, policy: str | None = None, reference: str | dict | None = None) -> dict:
+        """The predicted success rate of ``policy`` trained on this dataset, with its interval,
+        level, the features that cost the most and the recorded outcomes it leaned on."""
+        from calibra.reports.predict import predict
+
+        return predict(self._cat, policy, self._reference(reference))
+
+    def record_outcome(self, measured: float, policy: str | None = None, note: str | None = None) -> dict:
+        """Store the success rate measured after training ``policy`` on this dataset."""
+        from calibra.reports.predict import record_outcome
+
+        return record_outcome(self._cat, measured, policy, note)
+
     def compare(self, reference: str | dict) -> dict:
         """Per-metric yours / reference / delta, claim-backed interpretations and recommended actions."""
         return compare_report.compare(self._cat, self._reference(reference))

@@ -260,6 +260,8 @@ def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action
         timestamp="timestamp" if has_ts else f"frame_index / {float(fps)}",
         width=width, action=action_key, state=state_key,
         has_index=all("index" in s.names for s in schemas),
+        has_success=all("next.success" in s.names and pa.types.is_boolean(s.field("next.success").type)
+                        for s in schemas),
         union_by_name="true" if union_by_name else "false",
     )
     # One row per (episode, file): rows of shards of files are the rows of all files, re-sorted.
@@ -332,9 +334,11 @@ def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str
     declared = _declared_episodes(root, version, findings)
     tasks = _tasks(root, version)
     by_episode: dict[int, dict] = {}
-    for ep, fname, n, t0, t1, amin, amax, smin, smax, _, _ in rows:
+    for ep, fname, n, t0, t1, amin, amax, smin, smax, _, _, success in rows:
         rel = os.path.relpath(fname, root)  # never resolve: Hub snapshots are symlinks into blobs/
-        e = by_episode.setdefault(ep, {"n": 0, "t0": t0, "t1": t1, "files": [], "keys": []})
+        e = by_episode.setdefault(ep, {"n": 0, "t0": t0, "t1": t1, "files": [], "keys": [], "success": None})
+        if success is not None:
+            e["success"] = bool(e["success"]) or bool(success)
         e["n"] += n
         e["t0"], e["t1"] = min(e["t0"], t0), max(e["t1"], t1)
         e["files"].append(rel)
@@ -365,6 +369,8 @@ def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str
         "source_file": pa.array([";".join(by_episode[e]["files"]) for e in episode_ids], pa.string()),
         "source_key": pa.array([":".join(by_episode[e]["keys"]) for e in episode_ids], pa.string()),
     })
+    if any(by_episode[e]["success"] is not None for e in episode_ids):
+        table = table.append_column("success", pa.array([by_episode[e]["success"] for e in episode_ids], pa.bool_()))
     ts_expr = '"timestamp"' if has_ts else f"frame_index / {fps}"
     # Per-camera capture times, where a recorder wrote them as scalar columns beside the frame's.
     cameras = sorted(c for c in extras if "timestamp" in c.lower()

@@ -27,7 +27,7 @@ def _new_app() -> typer.Typer:
 # Each module of calibra/cli/ named here holds one command, named as the module.
 COMMANDS = ("audit", "query", "demo", "land", "corrupt", "score", "certify", "profile", "references", "claims",
             "compare", "card", "prune", "init", "run", "history", "sim2real", "transfer",
-            "retarget", "fix", "cure", "sql", "serve", "watch")
+            "retarget", "fix", "cure", "sql", "serve", "watch", "predict", "outcomes", "calibrate")
 
 
 def _register(target: typer.Typer, names) -> typer.Typer:

@@ -144,6 +144,15 @@ def define_metric_views(con: duckdb.DuckDBPyConnection, folder: Path, info: dict
     runs = history_runs(folder)
     if runs is not None:  # audit_runs, metric_history, check_results: `calibra run`'s history
         con.execute(render("history", runs=str(runs)))
+    recorded = outcomes_folder(folder)
+    if recorded is not None:  # calibra predict --record-outcome
+        con.execute(render("outcomes", folder=str(recorded)))
+
+
+def outcomes_folder(folder: Path) -> Path | None:
+    """The workspace's folder of measured outcomes, where it holds one or more."""
+    recorded = folder.parents[1] / ws.OUTCOMES_DIR
+    return recorded if recorded.is_dir() and any(recorded.glob("*.parquet")) else None
 
 
 def history_runs(folder: Path) -> Path | None:

@@ -36,7 +36,8 @@ def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
     return (info.get("catalog_signature") == catalog.signature(registry)
             and all((folder / name).exists() for name in BUILT_FILES[:4])
             and ws.stamps_match(folder, info.get("catalog_stamps"))
-            and info.get("history_views", False) == (catalog.history_runs(folder) is not None))
+            and info.get("history_views", False) == (catalog.history_runs(folder) is not None)
+            and info.get("outcomes_view", False) == (catalog.outcomes_folder(folder) is not None))
 
 
 def open_catalog(source: str, workspace=None, action_key=None, state_key=None, on_step=None,
@@ -78,6 +79,7 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     info["catalog_signature"] = catalog.signature(registry)
     info["catalog_stamps"] = ws.stamps(folder, BUILT_FILES)
     info["history_views"] = catalog.history_runs(folder) is not None
+    info["outcomes_view"] = catalog.outcomes_folder(folder) is not None
     ws.write_json(folder / ws.DATASET_JSON, info)
     return Catalog(folder, info, catalog.connect(folder, read_only=True), landed.reused, report,
                    landed.remembered)

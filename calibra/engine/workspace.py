@@ -25,6 +25,8 @@ CATALOG_DB = "calibra.duckdb"
 STEPS_DIR = "steps"
 DEMO_DIR = "demo"
 HISTORY_DIR = "history"  # calibra run: append-only, one folder per run
+OUTCOMES_DIR = "outcomes"  # calibra predict --record-outcome: append-only, one file per outcome
+PREDICTOR_DIR = "predictor"  # calibra calibrate: the fitted weights, versioned
 
 
 def home(workspace: str | Path | None = None) -> Path:

@@ -34,8 +34,8 @@ def readable_folders(folder: Path, info: dict) -> list[str]:
     """Every folder the views of a dataset read: its workspace folder, the source, the folders of
     its step files, the shipped and the user's reference profiles and claims."""
     home = folder.parents[1]
-    places = {folder, Path(info["root"]), home / "references", home / ws.HISTORY_DIR, data_dir("references"),
-              data_dir("claims")}
+    places = {folder, Path(info["root"]), home / "references", home / ws.HISTORY_DIR, home / ws.OUTCOMES_DIR,
+              data_dir("references"), data_dir("claims")}
     places.update(Path(f).parent for f in info["steps"]["files"])
     return sorted(str(p.resolve()).rstrip("/") + "/" for p in places)
 
