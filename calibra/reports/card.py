@@ -13,6 +13,7 @@ from calibra import __version__
 from calibra.engine.open import Catalog
 from calibra.reports import audit as audit_report
 from calibra.reports import certify as certify_report
+from calibra.reports import predict as predict_report
 from calibra.reports import score as score_report
 
 START, END = "<!-- calibra-card:start -->", "<!-- calibra-card:end -->"
@@ -38,6 +39,7 @@ def card(cat: Catalog, reference: dict | None = None, policy: str | None = None,
     """The card as Markdown, with the certification and score it shows."""
     certification = certify_report.certify(cat, reference, policy, control_mode)
     score = score_report.score(cat, reference)
+    prediction = predict_report.predict(cat, policy, reference)
     outcome: dict[str, str] = {}
     for rule in certification["rules"]:
         if rule["outcome"] in _RANK and _RANK[rule["outcome"]] > _RANK.get(outcome.get(rule["metric"]), 0):
@@ -47,12 +49,13 @@ def card(cat: Catalog, reference: dict | None = None, policy: str | None = None,
                 "status": STATUS.get(outcome.get(m["metric"]), "·")}
                for m in audit_report.audit(cat, outlier_limit=0)["metrics"]]
     markdown = _env.get_template("card.md.j2").render(
-        start_marker=START, end_marker=END, certification=certification, score=score,
+        start_marker=START, end_marker=END, certification=certification, score=score, prediction=prediction,
         certification_badge=certification_badge(certification["verdict"]), score_badge=score_report.badge(score),
         dataset=audit_report.summary(cat), metrics=metrics, version=__version__,
         date=datetime.date.today().isoformat())
     return {"markdown": markdown, "verdict": certification["verdict"], "score": score["score"],
-            "category": score["category"]}
+            "category": score["category"], "predicted": prediction["predicted"], "interval": prediction["interval"],
+            "level": prediction["level"]}
 
 
 def replace_card(readme: str, markdown: str) -> str:

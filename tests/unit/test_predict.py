@@ -1,0 +1,103 @@
+"""calibra predict, --record-outcome, outcomes and calibrate on generated datasets."""
+
+import json
+
+import pyarrow.parquet as pq
+import pytest
+from typer.testing import CliRunner
+
+import calibra
+from calibra.cli.main import app
+from calibra.engine import workspace as ws
+from calibra.project import outcomes as outcome_store
+
+
+def _invoke(*args, **kw):
+    return CliRunner().invoke(app, [str(a) for a in args], **kw)
+
+
+@pytest.fixture
+def clean(make_dataset):
+    return make_dataset(n_episodes=12, defects={}, seed=31, name="clean")
+
+
+def test_predict_json_holds_the_promised_keys_and_worse_data_predicts_lower(clean, make_dataset, home):
+    result = _invoke("predict", clean, "--policy", "act", "--json")
+    assert result.exit_code in (0, 1, 2), result.output
+    good = json.loads(result.output)
+    assert {"predicted", "interval", "level", "penalties", "outcomes_used"} <= set(good)
+    assert good["interval"][0] <= good["predicted"] <= good["interval"][1]
+    assert good["outcomes_used"]["n"] == 0 and good["predictor_version"] == "heuristic-1"
+    broken = make_dataset(n_episodes=12, defects={"dropped_frames": 0.6, "jerk_spikes": 0.6}, seed=31, name="bad")
+    bad = json.loads(_invoke("predict", broken, "--policy", "act", "--json").output)
+    assert bad["predicted"] < good["predicted"]
+    assert {p["feature"] for p in bad["penalties"][:4]} & {"dropout_rate", "jerk_spike_rate"}
+    assert all(p["why"] for p in bad["penalties"])
+
+
+def test_a_rate_outside_0_1_and_an_unknown_policy_are_exit_3(clean):
+    for args in (("--record-outcome", "1.5"), ("--record-outcome", "-0.1"), ("--policy", "bc")):
+        result = _invoke("predict", clean, *args)
+        assert result.exit_code == 3 and "Traceback" not in result.output, result.output
+        assert len(result.output.strip().splitlines()) == 1
+
+
+def test_recording_twice_keeps_both_and_later_predictions_lean_on_them(clean, home, tmp_path):
+    first = json.loads(_invoke("predict", clean, "--json").output)
+    for rate in (0.2, 0.25):
+        result = _invoke("predict", clean, "--record-outcome", rate, "--note", "sim eval", "--json")
+        assert result.exit_code == 0, result.output
+    listed = json.loads(_invoke("outcomes", "--json").output)
+    assert [r["measured"] for r in listed] == [0.2, 0.25] and all(r["note"] == "sim eval" for r in listed)
+    assert listed[0]["features"] and listed[0]["fingerprint"]
+    after = json.loads(_invoke("predict", clean, "--json").output)
+    assert after["outcomes_used"]["n"] == 2 and after["outcomes_used"]["nearest"][0]["distance"] == 0
+    assert abs(after["predicted"] - 0.225) < abs(first["predicted"] - 0.225)
+    out = tmp_path / "outcomes.jsonl"
+    assert _invoke("outcomes", "--export", out).exit_code == 0
+    assert [json.loads(x)["measured"] for x in out.read_text().splitlines()] == [0.2, 0.25]
+    with calibra.open(clean) as ds:  # the outcomes view in the dataset's catalog
+        assert ds.sql("SELECT count(*) AS n FROM outcomes")["n"][0] == 2
+
+
+def test_an_outcome_interrupted_mid_write_leaves_no_record(clean, home, monkeypatch):
+    assert _invoke("predict", clean, "--record-outcome", 0.5).exit_code == 0
+
+    def crash(table, where, **_):
+        with open(where, "wb") as fh:
+            fh.write(b"PAR1 half a file")
+        raise OSError(28, "No space left on device")  # the disk filled up half way through
+
+    with calibra.open(clean) as ds:
+        ds.predict()  # everything but the write, done before the crash
+        monkeypatch.setattr(pq, "write_table", crash)
+        with pytest.raises(OSError):
+            ds.record_outcome(0.9, None, "never finished")
+        monkeypatch.undo()
+    folder = home / ws.OUTCOMES_DIR
+    assert [p.suffix for p in folder.iterdir()] == [".parquet"]  # the temporary file went with the crash
+    assert [r["measured"] for r in outcome_store.load(home)] == [0.5]
+
+
+def test_calibrate_needs_ten_outcomes_then_fits_and_predict_uses_it(make_dataset, home):
+    roots = [make_dataset(n_episodes=8, defects={"jerk_spikes": f, "dropped_frames": f}, seed=40 + i, name=f"d{i}")
+             for i, f in enumerate((0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9))]
+    for i, root in enumerate(roots[:9]):
+        assert _invoke("predict", root, "--policy", "act", "--record-outcome", round(0.9 - 0.08 * i, 2)).exit_code == 0
+    short = _invoke("calibrate", "--policy", "act")
+    assert short.exit_code == 3 and "holds 9 outcome(s) for policy act" in short.output and "1 more" in short.output
+    assert _invoke("predict", roots[9], "--policy", "act", "--record-outcome", 0.18).exit_code == 0
+    fitted = _invoke("calibrate", "--policy", "act", "--json")
+    assert fitted.exit_code == 0, fitted.output
+    report = json.loads(fitted.output)
+    assert report["version"] == "fitted-act-v1" and report["n_outcomes"] == 10
+    assert {"mae", "spearman"} <= set(report["before"]) and {"mae", "spearman"} <= set(report["after_leave_one_out"])
+    assert (home / ws.PREDICTOR_DIR / "act-v1.json").is_file()
+    again = json.loads(_invoke("predict", roots[0], "--policy", "act", "--json").output)
+    assert again["predictor_version"] == "fitted-act-v1"
+    assert json.loads(_invoke("calibrate", "--policy", "act", "--json").output)["version"] == "fitted-act-v2"
+
+
+def test_the_card_shows_the_prediction(clean):
+    result = _invoke("card", clean, "--policy", "act")
+    assert result.exit_code == 0 and "**Predicted success** (act)" in result.output
