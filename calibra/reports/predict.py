@@ -134,13 +134,25 @@ def level(p: float) -> str:
     return next(name for low, name in LEVELS if p >= low)
 
 
+def estimate(bad: dict, home: Path | None, policy: str | None) -> dict:
+    """The prediction for a feature vector: the model in force at ``home`` (fitted or heuristic),
+    blended with the outcomes recorded there."""
+    m = model(home, policy)
+    base = heuristic(bad, m["weights"], m["ceiling"])
+    recorded = outcome_store.load(home, policy) if home is not None else []
+    blended = blend(base, bad, recorded, m["interval_half_width"])
+    p = min(1.0, max(0.0, blended["predicted"]))
+    half = blended["half_width"]
+    return {"predicted": p, "interval": [max(0.0, p - half), min(1.0, p + half)], "heuristic": base, "model": m,
+            "used": blended["used"], "alpha": blended["alpha"]}
+
+
 def predict(cat: Catalog, policy: str | None = None, reference: dict | None = None) -> dict:
     """The prediction for an open dataset as plain data (what ``calibra predict --json`` prints)."""
     check_policy(policy)
-    home = cat.folder.parents[1]
-    m = model(home, policy)
     bad, value = features(cat, policy, reference)
-    base = heuristic(bad, m["weights"], m["ceiling"])
+    e = estimate(bad, cat.folder.parents[1], policy)
+    m, base = e["model"], e["heuristic"]
     penalties = []
     for k, w in m["weights"].items():
         b = bad.get(k)
@@ -150,17 +162,13 @@ def predict(cat: Catalog, policy: str | None = None, reference: dict | None = No
         penalties.append({"feature": k, "value": value.get(k), "badness": round(b, 4), "weight": w,
                           "points": round(100 * (without - base), 2), "why": m["why"].get(k, "")})
     penalties.sort(key=lambda p: -p["points"])
-    blended = blend(base, bad, outcome_store.load(home, policy), m["interval_half_width"])
-    p = min(1.0, max(0.0, blended["predicted"]))
-    half = blended["half_width"]
     return {
         "dataset": cat.folder.name, "source": cat.info["source"], "policy": policy,
         "reference": reference["name"] if reference else None,
-        "predicted": round(p, 4), "interval": [round(max(0.0, p - half), 4), round(min(1.0, p + half), 4)],
-        "level": level(p), "heuristic": round(base, 4), "predictor_version": m["version"],
+        "predicted": round(e["predicted"], 4), "interval": [round(x, 4) for x in e["interval"]],
+        "level": level(e["predicted"]), "heuristic": round(base, 4), "predictor_version": m["version"],
         "penalties": penalties[:8], "features": bad,
-        "outcomes_used": {"n": len(blended["used"]), "weight": round(blended["alpha"], 3),
-                          "nearest": blended["used"][:5]},
+        "outcomes_used": {"n": len(e["used"]), "weight": round(e["alpha"], 3), "nearest": e["used"][:5]},
         "next_steps": _next_steps(penalties, cat.info["source"]),
         "fingerprint": cat.info.get("fingerprint"),
     }

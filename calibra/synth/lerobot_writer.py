@@ -43,6 +43,7 @@ class LeRobotV21Writer:
                  state_dim: int | None = None):
         self.root, self.fps, self.dim, self.image_bytes = Path(root), fps, dim, image_bytes
         self.state_dim = dim if state_dim is None else state_dim
+        self.with_success = False  # next.success written (episodes that carry detail["success"])
         self.robot_type, self.chunks_size = robot_type, chunks_size
         self.rng = np.random.default_rng(seed)
         self.names = [f"joint_{i}" for i in range(dim - 1)] + ["gripper"]
@@ -68,6 +69,10 @@ class LeRobotV21Writer:
         }
         if self.image_bytes:
             columns[IMAGE_KEY] = _image_column(self.rng, n, self.image_bytes)
+        if "success" in ep.detail:  # as LeRobot's gym recordings mark it: true from the frame it succeeds
+            done = [False] * (n - 1) + [bool(ep.detail["success"])]
+            columns["next.success"] = pa.array(done, pa.bool_())
+            self.with_success = True
         return pa.table(columns)
 
     def path(self, ep: Episode) -> Path:
@@ -114,6 +119,8 @@ class LeRobotV21Writer:
         }
         if self.image_bytes:
             features[IMAGE_KEY] = _feature("image", [64, 64, 3], ["height", "width", "channels"])
+        if self.with_success:
+            features["next.success"] = _feature("bool", [1], None)
         n = len(self.episodes)
         return {
             "codebase_version": "v2.1",

@@ -8,7 +8,8 @@ import pytest
 from tests.conftest import EXPERIMENTS, experiment
 
 
-@pytest.mark.parametrize("script", sorted(p.name for p in EXPERIMENTS.glob("*.py") if not p.name.startswith("_")))
+@pytest.mark.parametrize("script", sorted(str(p.relative_to(EXPERIMENTS)) for p in EXPERIMENTS.rglob("*.py")
+                                          if not p.name.startswith("_")))
 def test_every_experiment_answers_help(script):
     p = subprocess.run([sys.executable, str(EXPERIMENTS / script), "--help"], capture_output=True, text=True,
                        timeout=120)

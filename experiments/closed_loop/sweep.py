@@ -1,0 +1,279 @@
+"""The closed loop: does `calibra predict` rank datasets by the success a policy trained on them
+reaches in simulation? Metaworld 3 experts record demonstrations with operator-like noise as
+LeRobot datasets; each condition (clean, each `calibra corrupt` defect at three severities, a
+constant action bias, a share of failed attempts, an action lag, fewer demonstrations) is
+landed, predicted by calibra, then a behaviour-cloning MLP is trained on exactly the frames calibra
+landed and its success rate measured in closed loop (rollouts on task variations the
+demonstrations never saw, several seeds). Reports Spearman and mean absolute error of predict
+against the measured rates, (a) uncalibrated, (b) after `calibrate` fitted on the other defect
+types only (leave one defect type out), beside two baselines (episode count only, mean episode
+length only), and how often the measured rate falls inside the predicted interval. Writes JSON
+and a PNG scatter. Needs the closed-loop extra: pip install 'calibra-robotics[closed-loop]'.
+
+    python experiments/closed_loop/sweep.py --out experiments/results/closed_loop.json
+    python experiments/closed_loop/sweep.py --quick        # one task, three conditions: the harness end to end
+"""
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1]))
+sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
+
+from _report import emit, machine, params  # noqa: E402
+
+TASKS = ("reach-v3", "push-v3", "button-press-topdown-v3")
+# (defect type, severity label, how): corrupt = calibra.synth.corrupt.Corruption fields
+SEVERITIES = {
+    "drop_frames": [0.1, 0.3, 0.6],
+    "inject_spikes": [0.05, 0.15, 0.3],
+    "add_jitter_ms": [3.0, 10.0, 30.0],
+    "freeze_joint": [0.3, 0.6, 0.9],  # the fraction of each episode, from its end, the hand's x is frozen for
+    "action_bias": [0.25, 0.5, 1.0],  # in standard deviations of each action dimension
+    "add_latency": [2, 5, 10],  # frames the state arrives late
+    "failed_demos": [0.25, 0.5, 0.75],  # share of demonstrations that are failed attempts
+    "fewer_demos": [20, 10, 5],  # demonstrations kept
+}
+CORRUPT = ("drop_frames", "inject_spikes", "add_jitter_ms", "freeze_joint")  # calibra corrupt's own defects
+QUICK = [("clean", None), ("action_bias", 1.0), ("failed_demos", 0.75)]
+
+
+def conditions(quick: bool) -> list[tuple[str, float | None]]:
+    if quick:
+        return QUICK
+    return [("clean", None)] + [(kind, s) for kind, levels in SEVERITIES.items() for s in levels]
+
+
+def build(kind: str, severity, clean_root: Path, demos: list, failed: list, out: Path, workspace: Path) -> Path:
+    """The condition's dataset: a calibra corrupt copy of the clean recording, or a recording of
+    its own (failed attempts mixed in, fewer demonstrations)."""
+    from calibra.corruption import corrupt
+    from calibra.synth.corrupt import Corruption
+    from calibra.synth.lerobot_writer import LeRobotV21Writer
+
+    if kind == "clean":
+        return clean_root
+    if kind in ("failed_demos", "fewer_demos"):
+        if kind == "failed_demos":
+            k = int(round(severity * len(demos)))
+            chosen = demos[:len(demos) - k] + failed[:k]
+        else:
+            chosen = demos[:int(severity)]
+        writer = LeRobotV21Writer(out, demos[0].timestamp[1] ** -1 if len(demos[0].timestamp) > 1 else 80.0,
+                                  chosen[0].action.shape[1], state_dim=chosen[0].state.shape[1],
+                                  robot_type="metaworld_sawyer")
+        for i, ep in enumerate(chosen):
+            ep = type(ep)(i, ep.task, ep.timestamp, ep.action, ep.state, detail=ep.detail)
+            writer.add(ep)
+        writer.close()
+        return out
+    fields = {"freeze_joint": {"freeze_joint": 0, "freeze_fraction": severity}}.get(kind, {kind: severity})
+    corrupt(str(clean_root), Corruption(seed=7, **fields), out=out, workspace=workspace)
+    return out
+
+
+def measure(root: Path, workspace: Path, task: str, seeds: int, rollouts: int, hidden, epochs: int) -> dict:
+    """calibra's prediction of the dataset, and the success rate of BC policies trained on it."""
+    import _bc
+    import _metaworld
+
+    import calibra
+
+    with calibra.open(str(root), workspace=workspace) as ds:
+        prediction = ds.predict()
+        frames = ds.sql("SELECT state, action FROM steps ORDER BY episode_index, frame_index")
+        lengths = ds.sql("SELECT n_frames FROM episodes")["n_frames"].to_numpy()
+    states = np.array(frames["state"].to_list(), dtype=np.float64)
+    actions = np.array(frames["action"].to_list(), dtype=np.float64)
+    rates = []
+    for seed in range(seeds):
+        act = _bc.train(states, actions, seed, hidden, epochs)
+        rates.append(_metaworld.rollouts(task, act, rollouts, seed))
+    return {"predicted": prediction["predicted"], "interval": prediction["interval"],
+            "features": prediction["features"], "top_penalties": [p["feature"] for p in prediction["penalties"][:3]],
+            "n_episodes": int(len(lengths)), "mean_length": float(lengths.mean()), "measured_by_seed": rates,
+            "measured": float(np.mean(rates))}
+
+
+def _spearman(x, y):
+    from scipy.stats import spearmanr
+
+    if len(set(np.round(x, 9))) < 2 or len(set(np.round(y, 9))) < 2:
+        return None
+    return round(float(spearmanr(x, y).statistic), 3)
+
+
+def _loo_linear(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Leave-one-out predictions of y from one feature by a straight line (a baseline's MAE)."""
+    out = np.empty(len(y))
+    for i in range(len(y)):
+        keep = np.arange(len(y)) != i
+        slope, intercept = np.polyfit(x[keep], y[keep], 1) if len(set(x[keep])) > 1 else (0.0, y[keep].mean())
+        out[i] = np.clip(slope * x[i] + intercept, 0, 1)
+    return out
+
+
+def leave_one_type_out(rows: list[dict]) -> tuple[list[float | None], list[list[float] | None], str | None]:
+    """Each condition predicted after calibrate fitted on the other defect types' outcomes."""
+    from calibra.project import outcomes as outcome_store
+    from calibra.reports.calibrate import MIN_OUTCOMES, calibrate
+    from calibra.reports.predict import estimate
+
+    kinds = sorted({r["defect"] for r in rows if r["defect"] != "clean"})
+    predicted: list = [None] * len(rows)
+    intervals: list = [None] * len(rows)
+    for kind in kinds:
+        others = [r for r in rows if r["defect"] != kind]
+        if len(others) < MIN_OUTCOMES:
+            return predicted, intervals, (f"{len(others)} conditions outside a defect type: calibrate needs "
+                                          f"{MIN_OUTCOMES}")
+        home = Path(tempfile.mkdtemp(prefix="calibra-lodo-"))
+        try:
+            for r in others:
+                outcome_store.record(home, {"dataset": r["name"], "source": r["name"], "fingerprint": None,
+                                            "policy": None, "measured": r["measured"], "predicted": r["predicted"],
+                                            "predictor_version": "heuristic-1", "features": r["features"],
+                                            "note": "closed loop"})
+            calibrate(home)
+            for i, r in enumerate(rows):
+                if r["defect"] == kind:
+                    e = estimate(r["features"], home, None)
+                    predicted[i], intervals[i] = e["predicted"], e["interval"]
+        finally:
+            shutil.rmtree(home, ignore_errors=True)
+    clean = [i for i, r in enumerate(rows) if r["defect"] == "clean"]
+    for i in clean:  # the clean condition: calibrated on every defect type
+        home = Path(tempfile.mkdtemp(prefix="calibra-lodo-"))
+        try:
+            for r in (r for j, r in enumerate(rows) if j != i):
+                outcome_store.record(home, {"dataset": r["name"], "source": r["name"], "fingerprint": None,
+                                            "policy": None, "measured": r["measured"], "predicted": r["predicted"],
+                                            "predictor_version": "heuristic-1", "features": r["features"],
+                                            "note": "closed loop"})
+            calibrate(home)
+            e = estimate(rows[i]["features"], home, None)
+            predicted[i], intervals[i] = e["predicted"], e["interval"]
+        finally:
+            shutil.rmtree(home, ignore_errors=True)
+    return predicted, intervals, None
+
+
+def summarise(rows: list[dict], calibrated, cal_intervals) -> dict:
+    y = np.array([r["measured"] for r in rows])
+    p = np.array([r["predicted"] for r in rows])
+    inside = [lo <= m <= hi for (lo, hi), m in zip((r["interval"] for r in rows), y, strict=True)]
+    out = {"n_conditions": len(rows),
+           "uncalibrated": {"spearman": _spearman(p, y), "mae": round(float(np.mean(np.abs(p - y))), 3),
+                            "inside_interval": round(float(np.mean(inside)), 3)}}
+    if all(c is not None for c in calibrated):
+        c = np.array(calibrated)
+        inside_c = [lo <= m <= hi for (lo, hi), m in zip(cal_intervals, y, strict=True)]
+        out["calibrated_leave_one_type_out"] = {"spearman": _spearman(c, y),
+                                                "mae": round(float(np.mean(np.abs(c - y))), 3),
+                                                "inside_interval": round(float(np.mean(inside_c)), 3)}
+    for name, key in (("episode_count_only", "n_episodes"), ("mean_length_only", "mean_length")):
+        x = np.array([r[key] for r in rows], dtype=np.float64)
+        out[name] = {"spearman": _spearman(x, y), "mae_leave_one_out_line": round(float(np.mean(
+            np.abs(_loo_linear(x, y) - y))), 3) if len(rows) > 2 else None}
+    by_task = {}
+    for task in sorted({r["task"] for r in rows}):
+        mine = [r for r in rows if r["task"] == task and r["defect"] in ("clean", *CORRUPT)]
+        if len(mine) > 2:
+            by_task[task] = _spearman(np.array([r["predicted"] for r in mine]), np.array([r["measured"] for r in mine]))
+    out["spearman_within_task_corrupt_severities"] = by_task
+    return out
+
+
+def scatter(rows: list[dict], calibrated, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kinds = sorted({r["defect"] for r in rows})
+    colours = {k: plt.cm.tab10(i % 10) for i, k in enumerate(kinds)}
+    panels = [("uncalibrated", [r["predicted"] for r in rows])]
+    if all(c is not None for c in calibrated):
+        panels.append(("calibrated, leave one defect type out", calibrated))
+    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 5.5), squeeze=False)
+    for ax, (title, pred) in zip(axes[0], panels, strict=True):
+        for k in kinds:
+            idx = [i for i, r in enumerate(rows) if r["defect"] == k]
+            ax.scatter([pred[i] for i in idx], [rows[i]["measured"] for i in idx], label=k, color=colours[k], s=28)
+        ax.plot([0, 1], [0, 1], color="grey", lw=0.8, ls="--")
+        ax.set(xlim=(0, 1), ylim=(0, 1), xlabel="calibra predict", ylabel="measured success (closed loop)",
+               title=title)
+    axes[0][-1].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="one task, three conditions, one seed, 5 rollouts")
+    ap.add_argument("--tasks", nargs="*", default=None)
+    ap.add_argument("--demos", type=int, default=40)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--rollouts", type=int, default=20)
+    ap.add_argument("--out", type=Path, help="also write the JSON here (and the PNG beside it)")
+    args = ap.parse_args()
+    import _metaworld
+
+    tasks = args.tasks or (TASKS[:1] if args.quick else TASKS)
+    demos_n, seeds, rollouts = (12, 1, 5) if args.quick else (args.demos, args.seeds, args.rollouts)
+    hidden, epochs = ((64, 64), 60) if args.quick else ((128, 128), 100)
+    scratch = Path(tempfile.mkdtemp(prefix="calibra-closed-loop-"))
+    workspace = scratch / "ws"
+    started = time.perf_counter()
+    rows = []
+    try:
+        for task in tasks:
+            from calibra.synth.lerobot_writer import LeRobotV21Writer
+
+            demos = _metaworld.record(task, demos_n, seed=0)
+            failed = _metaworld.record(task, demos_n, seed=1, failed=True)
+            clean = scratch / f"{task}-clean"
+            writer = LeRobotV21Writer(clean, _metaworld.FPS, demos[0].action.shape[1],
+                                      state_dim=demos[0].state.shape[1], robot_type="metaworld_sawyer")
+            for ep in demos:
+                writer.add(ep)
+            writer.close()
+            for kind, severity in conditions(args.quick):
+                name = f"{task}:{kind}" + ("" if severity is None else f"={severity:g}")
+                root = build(kind, severity, clean, demos, failed, scratch / name.replace(":", "-"), workspace)
+                took = time.perf_counter()
+                row = {"name": name, "task": task, "defect": kind, "severity": severity,
+                       **measure(root, workspace, task, seeds, rollouts, hidden, epochs)}
+                row["seconds"] = round(time.perf_counter() - took, 1)
+                rows.append(row)
+                print(f"{name}: predicted {row['predicted']:.2f}, measured {row['measured']:.2f} "
+                      f"({row['seconds']} s)", file=sys.stderr, flush=True)
+        calibrated, cal_intervals, why_not = leave_one_type_out(rows)
+        for r, c, ci in zip(rows, calibrated, cal_intervals, strict=True):
+            r["predicted_calibrated"], r["interval_calibrated"] = c, ci
+        report = {"params": params(args), "machine": machine(), "tasks": list(tasks),
+                  "demos_per_condition": demos_n, "seeds": seeds, "rollouts_per_seed": rollouts,
+                  "policy": f"behaviour cloning, MLP {hidden}, {epochs} epochs (scikit-learn)",
+                  "summary": summarise(rows, calibrated, cal_intervals), "calibration_skipped": why_not,
+                  "wall_s": round(time.perf_counter() - started, 1),
+                  "conditions": [{k: v for k, v in r.items() if k != "features"} for r in rows]}
+        if args.out:
+            scatter(rows, calibrated, args.out.with_suffix(".png"))
+            report["scatter_png"] = str(args.out.with_suffix(".png"))
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    emit(report, args.out)
+
+
+if __name__ == "__main__":
+    main()
