@@ -1,8 +1,9 @@
 """Metaworld 3 demonstrations recorded as LeRobot v2.1 datasets, and rollouts of a policy.
 
-The expert is the task's scripted ``*V3Policy``; the operator's hand is Gaussian noise on the
-command it executes. A failed attempt is the expert steered at a wrong target (the object and the
-goal it sees moved by 15 cm): the source marks it ``next.success = false``, as a recorder would.
+The expert is the task's scripted ``*V3Policy``; the operator's hand is a slow AR(1) drift on the
+command it executes (band-limited, as a teleoperator's deviations are, not white noise). A failed
+attempt is the expert steered at a wrong target (the object and the goal it sees moved by up to
+15 cm): the source marks it ``next.success = false``, as a recorder would.
 """
 
 import warnings
@@ -13,7 +14,8 @@ warnings.filterwarnings("ignore", message=r"Constant\(s\) may be too high")  # t
 
 FPS = 80.0  # Metaworld's control period: frame_skip 5 x 2.5 ms
 MAX_STEPS = 150
-OPERATOR_NOISE = 0.15  # std of the noise on each executed action value (actions lie in [-1, 1])
+OPERATOR_NOISE = 0.2  # stationary std of the operator's deviation on each action value (actions lie in [-1, 1])
+OPERATOR_MEMORY = 0.92  # AR(1) coefficient per 12.5 ms step: a hand drifts and corrects, it does not flicker
 TAIL_STEPS = 5  # frames kept after success, as an operator stops
 
 
@@ -40,12 +42,14 @@ def record(task: str, n: int, seed: int, failed: bool = False):
         obs, _ = env.reset()
         offset = np.r_[rng.uniform(-0.15, 0.15, 2), 0.0] if failed else None
         states, actions, success, tail = [], [], False, 0
+        drift = np.zeros(4)
         for _ in range(MAX_STEPS):
             seen = obs.copy()
             if offset is not None:  # the operator aims at the wrong place
                 seen[4:7] += offset
                 seen[36:39] += offset
-            a = np.clip(expert.get_action(seen) + rng.normal(0, OPERATOR_NOISE, 4), -1, 1)
+            drift = OPERATOR_MEMORY * drift + np.sqrt(1 - OPERATOR_MEMORY ** 2) * rng.normal(0, OPERATOR_NOISE, 4)
+            a = np.clip(expert.get_action(seen) + drift, -1, 1)
             states.append(obs.astype(np.float32))
             actions.append(a.astype(np.float32))
             obs, _, _, truncated, info = env.step(a)

@@ -266,7 +266,7 @@ def main() -> None:
                   "policy": f"behaviour cloning, MLP {hidden}, {epochs} epochs (scikit-learn)",
                   "summary": summarise(rows, calibrated, cal_intervals), "calibration_skipped": why_not,
                   "wall_s": round(time.perf_counter() - started, 1),
-                  "conditions": [{k: v for k, v in r.items() if k != "features"} for r in rows]}
+                  "conditions": rows}
         if args.out:
             scatter(rows, calibrated, args.out.with_suffix(".png"))
             report["scatter_png"] = str(args.out.with_suffix(".png"))
