@@ -15,6 +15,7 @@ and a PNG scatter. Needs the closed-loop extra: pip install 'calibra-robotics[cl
 """
 
 import argparse
+import json
 import shutil
 import sys
 import tempfile
@@ -183,12 +184,16 @@ def summarise(rows: list[dict], calibrated, cal_intervals) -> dict:
         x = np.array([r[key] for r in rows], dtype=np.float64)
         out[name] = {"spearman": _spearman(x, y), "mae_leave_one_out_line": round(float(np.mean(
             np.abs(_loo_linear(x, y) - y))), 3) if len(rows) > 2 else None}
-    by_task = {}
-    for task in sorted({r["task"] for r in rows}):
-        mine = [r for r in rows if r["task"] == task and r["defect"] in ("clean", *CORRUPT)]
-        if len(mine) > 2:
-            by_task[task] = _spearman(np.array([r["predicted"] for r in mine]), np.array([r["measured"] for r in mine]))
-    out["spearman_within_task_corrupt_severities"] = by_task
+    # Within one task (the figure to beat is within one dataset's corruption severities): the clean
+    # condition and calibra corrupt's defects, then every condition of the task.
+    for label, kinds in (("corrupt_severities", ("clean", *CORRUPT)), ("all_conditions", None)):
+        for which, key in (("uncalibrated", "predicted"), ("calibrated", "predicted_calibrated")):
+            by_task = {}
+            for task in sorted({r["task"] for r in rows}):
+                mine = [r for r in rows if r["task"] == task and (kinds is None or r["defect"] in kinds)]
+                if len(mine) > 2 and all(r.get(key) is not None for r in mine):
+                    by_task[task] = _spearman(np.array([r[key] for r in mine]), np.array([r["measured"] for r in mine]))
+            out[f"spearman_within_task_{label}_{which}"] = by_task
     return out
 
 
@@ -226,7 +231,16 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--rollouts", type=int, default=20)
     ap.add_argument("--out", type=Path, help="also write the JSON here (and the PNG beside it)")
+    ap.add_argument("--from-json", type=Path, help="recompute the summary and the PNG of a saved run (no sweep)")
     args = ap.parse_args()
+    if args.from_json:
+        report = json.loads(args.from_json.read_text())
+        rows = report["conditions"]
+        calibrated = [r["predicted_calibrated"] for r in rows]
+        report["summary"] = summarise(rows, calibrated, [r["interval_calibrated"] for r in rows])
+        scatter(rows, calibrated, (args.out or args.from_json).with_suffix(".png"))
+        emit(report, args.out or args.from_json)
+        return
     import _metaworld
 
     tasks = args.tasks or (TASKS[:1] if args.quick else TASKS)
