@@ -35,4 +35,6 @@ def serve(
                          "can read every dataset in the workspace (there is no authentication)")
     common.err.print(f"serving {len(ws.landed_folders(home))} dataset(s) of {home} at http://{host}:{port}/ "
                      "(Ctrl-C stops)")
-    uvicorn.run(create_app(home), host=host, port=port, log_level="warning")
+    # On this machine only, a request must name it: a rebinding page's Host header is refused.
+    hosts = [*LOCAL_HOSTS, "[::1]"] if host in LOCAL_HOSTS else None
+    uvicorn.run(create_app(home, allowed_hosts=hosts), host=host, port=port, log_level="warning")

@@ -6,6 +6,7 @@ COPY and EXPORT, the statements that write files, are refused unless writes are 
 """
 
 import json
+import re
 from pathlib import Path
 
 import duckdb
@@ -60,6 +61,13 @@ def check_read_only(sql: str, allow_writes: bool) -> None:
         kinds = {s.type for s in duckdb.extract_statements(sql)}
     except duckdb.Error as exc:
         raise QueryError(str(exc).strip()) from None
+    explained = [s.query for s in duckdb.extract_statements(sql) if s.type == duckdb.StatementType.EXPLAIN]
+    for text in explained:  # EXPLAIN ANALYZE runs the statement it explains
+        inner = re.sub(r"^\s*EXPLAIN\s+(ANALYZE\s+)?", "", text, flags=re.IGNORECASE)
+        try:
+            kinds |= {s.type for s in duckdb.extract_statements(inner)}
+        except duckdb.Error:
+            pass
     if kinds & WRITING_STATEMENTS:
         raise QueryError("calibra query is read-only: COPY and EXPORT write files (use --format csv/json/parquet "
                          "--out FILE, or pass --allow-writes)")

@@ -5,6 +5,7 @@ Nothing here writes: the coreset endpoint chooses without keeping the choice, an
 endpoint is calibra.serve.readonly_sql's.
 """
 
+import threading
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Annotated
@@ -13,16 +14,20 @@ import duckdb
 from fastapi import FastAPI, HTTPException, Query, Request
 from fastapi.responses import HTMLResponse, JSONResponse
 from pydantic import BaseModel, Field
+from starlette.middleware.trustedhost import TrustedHostMiddleware
 
 from calibra import __version__
-from calibra.errors import CalibraError, UnknownDataset
+from calibra.errors import BadInput, CalibraError, UnknownDataset
 from calibra.reports import references
 from calibra.reports.jsonable import to_json
+from calibra.reports.predict import check_policy
+from calibra.reports.profile import CONTROL_MODES
 from calibra.reports.query import run_sql
 from calibra.serve import readonly_sql
 from calibra.serve.workspace_view import WorkspaceView
 
 MAX_BODY_BYTES = 64 * 1024
+SQL_CONCURRENCY = 4  # SQL requests at once; more wait for none of the threads the other endpoints need
 DASHBOARD = Path(__file__).with_name("dashboard.html")
 TRACE_POINTS = 600
 PAGE = 1000
@@ -42,9 +47,13 @@ class SqlRequest(BaseModel):
     max_rows: int = Field(1000, ge=1, le=readonly_sql.MAX_ROWS)
 
 
-def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S) -> FastAPI:
-    """The app serving the workspace at ``home``; a SQL query is stopped after ``sql_time_limit_s``."""
+def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S,
+               allowed_hosts: list[str] | None = None) -> FastAPI:
+    """The app serving the workspace at ``home``; a SQL query is stopped after ``sql_time_limit_s``.
+    ``allowed_hosts``: the Host headers answered (a page on another site that rebinds its DNS name to
+    127.0.0.1 sends its own name, and is refused); None answers any."""
     view = WorkspaceView(home)
+    sql_slots = threading.BoundedSemaphore(SQL_CONCURRENCY)
 
     @asynccontextmanager
     async def lifespan(_):
@@ -55,6 +64,8 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S) 
                   description="Dataset observability for robot imitation learning: the workspace's datasets, "
                               "their audits, certificates, metrics and a read-only SQL endpoint.")
     app.state.view = view
+    if allowed_hosts is not None:
+        app.add_middleware(TrustedHostMiddleware, allowed_hosts=allowed_hosts)
 
     @app.middleware("http")
     async def bounded_body(request: Request, call_next):
@@ -62,12 +73,7 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S) 
         if size is not None and (not size.isdigit() or int(size) > MAX_BODY_BYTES):
             return StrictJSON({"error": f"the request body is over {MAX_BODY_BYTES // 1024} KB"}, status_code=413)
         if size is None and request.method in ("POST", "PUT", "PATCH"):
-            body = b""
-            async for chunk in request.stream():
-                body += chunk
-                if len(body) > MAX_BODY_BYTES:
-                    return StrictJSON({"error": f"the request body is over {MAX_BODY_BYTES // 1024} KB"},
-                                      status_code=413)
+            return StrictJSON({"error": "send the body with a Content-Length"}, status_code=411)
         return await call_next(request)
 
     @app.exception_handler(UnknownDataset)
@@ -107,6 +113,7 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S) 
 
     @app.get("/api/v1/datasets/{name}/audit", summary="The audit (calibra audit --json)")
     def audit(name: str, policy: str | None = None) -> dict:
+        check_policy(policy)
         return report(name, "audit", lambda ds: ds.audit(policy=policy), policy=policy)
 
     @app.get("/api/v1/datasets/{name}/score", summary="The 0-100 score (calibra score --json)")
@@ -116,6 +123,9 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S) 
     @app.get("/api/v1/datasets/{name}/certify", summary="The certificate (calibra certify --json)")
     def certify(name: str, reference: str | None = None, policy: str | None = None,
                 control_mode: str | None = None, strict: bool = False) -> dict:
+        check_policy(policy)
+        if control_mode is not None and control_mode not in CONTROL_MODES:
+            raise BadInput(control_mode, f"is not a control mode ({', '.join(CONTROL_MODES)})")
         return report(name, "certify", lambda ds: ds.certify(reference, policy, control_mode, strict),
                       reference=reference, policy=policy, control_mode=control_mode, strict=strict)
 
@@ -188,6 +198,14 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S) 
 
     @app.post("/api/v1/sql", summary="A read-only SELECT over a dataset's views, or over nothing")
     def sql(body: SqlRequest) -> dict:
+        if not sql_slots.acquire(blocking=False):
+            raise HTTPException(429, f"{SQL_CONCURRENCY} SQL queries are running already: try again shortly")
+        try:
+            return run_query(body)
+        finally:
+            sql_slots.release()
+
+    def run_query(body: SqlRequest) -> dict:
         if body.dataset is None:
             con = readonly_sql.sandbox_memory(duckdb.connect(":memory:"))
             try:

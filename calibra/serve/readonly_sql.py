@@ -8,13 +8,16 @@ configuration locked), so a table function such as read_csv('/etc/passwd') is re
 """
 
 import threading
+import time
 
 import duckdb
 import pyarrow as pa
 
 from calibra.errors import QueryError
 
-ALLOWED = {duckdb.StatementType.SELECT, duckdb.StatementType.EXPLAIN}
+ALLOWED = {duckdb.StatementType.SELECT}  # not EXPLAIN: EXPLAIN ANALYZE runs the statement it explains
+MEMORY_LIMIT = "1GB"  # per dataset database (and for the in-memory one): a query cannot take the machine
+BATCH_ROWS = 64  # rows fetched at a time, so an oversized result stops at the first batch past the cap
 MAX_SQL_CHARS = 20_000
 MAX_ROWS = 10_000
 MAX_BYTES = 8 << 20  # of the result in Arrow memory; JSON is about the same or smaller
@@ -22,7 +25,7 @@ TIME_LIMIT_S = 10.0
 
 
 def check_statement(sql: str) -> None:
-    """Refuse anything but one SELECT (or EXPLAIN of one)."""
+    """Refuse anything but one SELECT."""
     if len(sql) > MAX_SQL_CHARS:
         raise QueryError(f"the query is {len(sql):,} characters; at most {MAX_SQL_CHARS:,} are accepted")
     try:
@@ -38,6 +41,7 @@ def check_statement(sql: str) -> None:
 
 def sandbox_memory(con: duckdb.DuckDBPyConnection) -> duckdb.DuckDBPyConnection:
     """An in-memory connection for queries that read no dataset: no file, no network, locked."""
+    con.execute(f"SET memory_limit = '{MEMORY_LIMIT}'")
     con.execute("SET enable_external_access = false")
     con.execute("SET lock_configuration = true")
     return con
@@ -50,18 +54,29 @@ def run_bounded(con: duckdb.DuckDBPyConnection, sql: str, max_rows: int = MAX_RO
     check_statement(sql)
     timer = threading.Timer(time_limit_s, con.interrupt)
     timer.start()
+    started = time.monotonic()
     try:
         rel = con.sql(sql)
-        table = rel.limit(max_rows + 1).to_arrow_table() if rel is not None else pa.table({})
+        if rel is None:
+            return pa.table({}), False
+        reader = rel.limit(max_rows + 1).to_arrow_reader(BATCH_ROWS)
+        batches, size = [], 0
+        for batch in reader:
+            size += batch.nbytes
+            if size > MAX_BYTES:
+                raise QueryError(f"the result is over {MAX_BYTES / 1e6:.0f} MB, the most that is sent: select fewer "
+                                 "columns or rows (steps.action lists are large)")
+            if time.monotonic() - started > time_limit_s:
+                raise duckdb.InterruptException("time limit")
+            batches.append(batch)
+        table = pa.Table.from_batches(batches, schema=reader.schema)
     except duckdb.InterruptException:
         raise QueryError(f"the query ran past the time limit of {time_limit_s:g} s and was stopped") from None
-    except duckdb.Error as exc:
+    except (duckdb.Error, pa.ArrowException, OSError) as exc:  # the Arrow reader reports DuckDB's errors as its own
+        if "INTERRUPT" in str(exc):
+            raise QueryError(f"the query ran past the time limit of {time_limit_s:g} s and was stopped") from None
         raise QueryError(str(exc).strip()) from None
     finally:
         timer.cancel()
     truncated = table.num_rows > max_rows
-    table = table.slice(0, max_rows)
-    if table.nbytes > MAX_BYTES:
-        raise QueryError(f"the result is {table.nbytes / 1e6:.1f} MB; at most {MAX_BYTES / 1e6:.0f} MB are sent: "
-                         "select fewer columns or rows (steps.action lists are large)")
-    return table, truncated
+    return table.slice(0, max_rows), truncated

@@ -20,6 +20,7 @@ from calibra.engine import workspace as ws
 from calibra.engine.open import Catalog
 from calibra.errors import UnknownDataset
 from calibra.reports.query import sandbox
+from calibra.serve import readonly_sql
 
 CACHE_ENTRIES = 256
 
@@ -39,6 +40,7 @@ class WorkspaceView:
         self._opened: dict[str, Opened] = {}
         self._lock = threading.Lock()
         self._cache: OrderedDict = OrderedDict()
+        self._retired: list[duckdb.DuckDBPyConnection] = []
 
     def names(self) -> list[str]:
         return [p.name for p in ws.landed_folders(self.home)]
@@ -57,11 +59,13 @@ class WorkspaceView:
             stamp = self._stamp(folder)
             if current is None or current.stamp != stamp:
                 if current is not None:
-                    current.con.close()
+                    self._retire(current.con)
                 info = json.loads((folder / ws.DATASET_JSON).read_text())
                 # Not catalog.connect: DuckDB shares one database per file in a process, and where
                 # another view sandboxed it already, its settings are locked (and already right).
                 con = duckdb.connect(str(folder / ws.CATALOG_DB), read_only=True)
+                if not con.execute("SELECT current_setting('lock_configuration')").fetchall()[0][0]:
+                    con.execute(f"SET memory_limit = '{readonly_sql.MEMORY_LIMIT}'")
                 sandbox(con, folder, info)
                 current = self._opened[name] = Opened(folder, info, stamp, con)
             return current
@@ -93,8 +97,19 @@ class WorkspaceView:
                 self._cache.popitem(last=False)
         return value
 
+    def _retire(self, con: duckdb.DuckDBPyConnection) -> None:
+        """Close a replaced connection, or keep it until shutdown while a request's cursor still runs on it."""
+        try:
+            con.close()
+        except duckdb.Error:
+            self._retired.append(con)
+
     def close(self) -> None:
         with self._lock:
-            for opened in self._opened.values():
-                opened.con.close()
+            for con in [*(o.con for o in self._opened.values()), *self._retired]:
+                try:
+                    con.close()
+                except duckdb.Error:
+                    pass
             self._opened.clear()
+            self._retired.clear()

@@ -13,9 +13,11 @@ def _query(root, sql, *flags):
     return CliRunner().invoke(app, ["query", str(root), sql, "--format", "json", *flags])
 
 
-def test_copy_is_refused_and_writes_nothing(make_dataset, tmp_path, monkeypatch):
+@pytest.mark.parametrize("sql", ["COPY (SELECT 42) TO 'out.csv'", "EXPLAIN ANALYZE COPY (SELECT 42) TO 'out.csv'",
+                                 "explain analyze copy (select 42) to 'out.csv'"])
+def test_copy_is_refused_and_writes_nothing(make_dataset, tmp_path, monkeypatch, sql):
     monkeypatch.chdir(tmp_path)
-    result = _query(make_dataset(n_episodes=2), "COPY (SELECT 42) TO 'out.csv'")
+    result = _query(make_dataset(n_episodes=2), sql)
     assert result.exit_code == 3 and "read-only" in result.stderr
     assert not (tmp_path / "out.csv").exists()
 

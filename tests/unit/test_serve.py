@@ -65,6 +65,10 @@ def test_bad_requests_are_answered_not_crashed(served):
     assert client.get(f"/api/v1/datasets/{name}/episodes/999/trace").status_code == 404
     assert client.get(f"/api/v1/datasets/{name}/compare", params={"reference": "nope"}).status_code == 400
     assert client.get(f"/api/v1/datasets/{name}/coreset", params={"keep": 2}).status_code == 422
+    for path, query in (("audit", {"policy": "bogus"}), ("certify", {"policy": "bogus"}),
+                        ("certify", {"control_mode": "bogus"})):
+        answer = client.get(f"/api/v1/datasets/{name}/{path}", params=query)
+        assert answer.status_code == 400 and "bogus" in answer.json()["error"]
 
 
 @pytest.mark.parametrize("sql", [
@@ -80,6 +84,8 @@ def test_bad_requests_are_answered_not_crashed(served):
     "SELECT * FROM read_text('/etc/hostname')",
     "SELECT * FROM read_parquet('{tmp}/elsewhere.parquet')",
     "SELECT 1; COPY (SELECT 1) TO '{tmp}/out.csv'",
+    "EXPLAIN ANALYZE COPY (SELECT 1 AS x) TO '{tmp}/out.csv'",
+    "EXPLAIN SELECT 1",
 ])
 @pytest.mark.parametrize("on_dataset", [True, False])
 def test_the_sql_endpoint_neither_writes_nor_reads_files(served, sql, on_dataset):
@@ -188,3 +194,14 @@ def test_history_of_scheduled_audits_is_served(make_dataset, tmp_path):
     assert len({r["run_id"] for r in rows}) == 2
     assert {"started_at", "score", "verdict", "metric", "mean"} <= set(rows[0])
     assert any(r["metric"] == "jerk_spike_rate" for r in rows)
+
+
+def test_a_local_server_answers_only_requests_that_name_this_machine(make_dataset, tmp_path):
+    home = tmp_path / "ws"
+    with calibra.open(make_dataset(n_episodes=3, seed=12), workspace=home):
+        pass
+    app = create_app(home, allowed_hosts=["127.0.0.1", "localhost"])
+    with TestClient(app, base_url="http://127.0.0.1:7842") as client:
+        assert client.get("/api/v1/datasets").status_code == 200
+        rebound = client.get("/api/v1/datasets", headers={"host": "evil.example"})  # DNS rebinding
+        assert rebound.status_code == 400
