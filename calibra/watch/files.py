@@ -2,9 +2,11 @@
 
 A file is complete when its size and time have not changed for a moment (the session's
 settle time) and it reads as finished: a Parquet file has its footer, JSON parses, every JSON
-line ends, an HDF5 file opens (its writer holds a lock until it closes it), an MCAP bag ends with
-MCAP's magic. LeRobot's meta/ must also agree with its data (the recorder writes the episode's
-frames first, then its meta lines), so an episode is never read before its recorder is done.
+line ends, an MP4 has its index, an HDF5 file opens (its writer holds a lock until it closes it;
+on a file system without HDF5's locks, HDF5_USE_FILE_LOCKING=FALSE, only the settle time guards
+it), an MCAP bag ends with MCAP's magic. LeRobot's meta/ must also agree with its data (the
+recorder writes the episode's frames first, then its meta lines), so an episode is never read
+before its recorder is done.
 """
 
 import json
@@ -28,8 +30,9 @@ def recording_files(root: Path) -> list[Path]:
     if not root.is_dir():
         return []
     if is_lerobot(root):
+        # videos/ too: LeRobot encodes an episode's videos between its frames and its meta/ lines
         found = [*root.glob("data/**/*.parquet"), *root.glob("meta/**/*.parquet"), *root.glob("meta/*.json"),
-                 *root.glob("meta/*.jsonl")]
+                 *root.glob("meta/*.jsonl"), *root.glob("videos/**/*.mp4")]
     else:
         found = [p for p in root.rglob("*") if p.suffix.lower() in (*HDF5_SUFFIXES, ".mcap")]
     return sorted(p for p in found if p.is_file() and not p.name.startswith("."))
@@ -72,6 +75,11 @@ def unfinished(path: Path) -> str | None:
                 h5py.File(path, "r").close()
             except OSError:
                 return "cannot be opened yet (its writer still holds it)"
+        elif suffix == ".mp4":
+            from calibra.adapters.mp4_frames import video_frames
+
+            if video_frames(path) is None:
+                return "has no MP4 index yet (its encoder has not finished it)"
         elif suffix == ".mcap":
             with open(path, "rb") as fh:
                 fh.seek(max(0, path.stat().st_size - len(MCAP_MAGIC)))

@@ -59,7 +59,7 @@ def _observer(root: Path, wake: threading.Event):
 class Session:
     def __init__(self, root: Path, options: WatchOptions, emit):
         self.root, self.options, self.emit = Path(root), options, emit
-        self.seen: set[int] = set()
+        self.seen: set[tuple[str, int]] = set()  # (source file, place in it) of each episode judged
         self.verdicts: list[dict] = []
         self.wake = threading.Event()
         self.stop = threading.Event()
@@ -76,12 +76,15 @@ class Session:
         ds = open_dataset(str(self.root), o.workspace, o.action_key, o.state_key,
                           source_options=o.source_options)
         try:
-            episodes = ds.sql("SELECT episode_index FROM episodes ORDER BY episode_index")["episode_index"].to_list()
-            new = [e for e in episodes if e not in self.seen]
+            # An episode is known by where it came from (its file, and its place among that file's
+            # episodes), not by its number: a new bag or file that sorts before older ones renumbers them.
+            rows = ds.sql("SELECT episode_index, coalesce(source_file, '') AS f, row_number() OVER (PARTITION BY "
+                          "source_file ORDER BY episode_index) AS k FROM episodes ORDER BY episode_index").rows()
+            new = [e for e, f, k in rows if (f, k) not in self.seen]
             verdicts = ds.episode_verdicts(new, o.policy, o.control_mode, o.tolerance_s)
         finally:
             ds.close()  # before the next landing replaces the catalog (DuckDB keeps one per path)
-        self.seen.update(new)
+        self.seen.update((f, k) for _, f, k in rows)
         if fresh and not o.from_start:
             counts = {v: sum(1 for x in verdicts if x["verdict"] == v) for v in ("PASS", "WARN", "FAIL")}
             self.emit("started", {"path": str(self.root), "existing": len(new), "existing_verdicts": counts})

@@ -44,6 +44,8 @@ class StreamRecorder:
         episode = row["episode"]
         if self.current is not None and episode != self.current:
             self.finish()
+        if episode in self.written:
+            raise self._problem(f"episode {episode} was recorded already: each episode's number comes once")
         self.current = episode
         self.task = row.get("task") or self.task
         if "timestamps" in row:

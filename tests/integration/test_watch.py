@@ -312,3 +312,24 @@ def test_the_example_recorder_integration_streams_a_real_dataset(tmp_path):
     assert done.returncode in (0, 1, 2), done.stderr[-2000:]
     assert [ln.split("]")[0] for ln in done.stdout.splitlines() if ln.startswith("[")] == ["[0", "[1", "[2", "[3"]
     assert "session: 4 episodes" in done.stdout
+
+
+def test_a_new_bag_that_sorts_before_older_ones_gets_its_own_verdict(tmp_path):
+    # episode_10.mcap sorts before episode_8.mcap: the episodes are renumbered, and watch must
+    # judge the new bag, not an old one again.
+    from calibra.synth import mcap_writer
+
+    root, eps = tmp_path / "bags", _episodes()
+    root.mkdir()
+    for i, ep in zip((8, 9), eps[:2], strict=True):
+        mcap_writer.write_bag([ep], root / f"episode_{i}.mcap")
+
+    def record():
+        time.sleep(1.0)
+        mcap_writer.write_bag([eps[NAN]], root / "episode_10.mcap")
+
+    events = _watch(root, tmp_path / "ws", record, 3, source_options={"fps": FPS})
+    verdicts = [d for kind, d in events if kind == "verdict"]
+    assert len(verdicts) == 3
+    newest = verdicts[-1]
+    assert newest["verdict"] == "FAIL" and newest["headline"]["check"] == "nan_values"

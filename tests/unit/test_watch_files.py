@@ -83,3 +83,23 @@ def test_without_watchdog_the_session_polls(tmp_path, monkeypatch):
     assert [d["episode_index"] for kind, d in events if kind == "verdict"] == [1, 2]
     assert events[0] == ("started", {"path": str(root), "existing": 1,
                                      "existing_verdicts": events[0][1]["existing_verdicts"]})
+
+
+def test_an_mp4_without_its_index_is_unfinished(tmp_path):
+    from tests.unit.test_video_frames import mp4
+
+    done, partial = tmp_path / "a.mp4", tmp_path / "b.mp4"
+    done.write_bytes(mp4(30))
+    partial.write_bytes(mp4(30)[:-20])
+    assert files.unfinished(done) is None and "MP4 index" in files.unfinished(partial)
+
+
+def test_a_stream_that_repeats_an_episode_number_is_bad_input(tmp_path):
+    from calibra.watch.stream import StreamRecorder
+
+    rec = StreamRecorder(tmp_path / "s", 30.0)
+    for episode in (0, 1):
+        for t in range(5):
+            rec.feed(f'{{"episode": {episode}, "t": {t / 30}, "action": [0.1, 0.2], "state": [0.1, 0.2]}}')
+    with pytest.raises(BadInput, match="episode 0 was recorded already"):
+        rec.feed('{"episode": 0, "t": 0.0, "action": [0.1, 0.2], "state": [0.1, 0.2]}')
