@@ -121,11 +121,12 @@ class Dataset:
 
         return predict(self._cat, policy, self._reference(reference))
 
-    def record_outcome(self, measured: float, policy: str | None = None, note: str | None = None) -> dict:
+    def record_outcome(self, measured: float, policy: str | None = None, note: str | None = None,
+                       reference: str | dict | None = None) -> dict:
         """Store the success rate measured after training ``policy`` on this dataset."""
         from calibra.reports.predict import record_outcome
 
-        return record_outcome(self._cat, measured, policy, note)
+        return record_outcome(self._cat, measured, policy, note, self._reference(reference))
 
     def compare(self, reference: str | dict) -> dict:
         """Per-metric yours / reference / delta, claim-backed interpretations and recommended actions."""

@@ -7,6 +7,7 @@ import typer
 
 from calibra.cli import common
 from calibra.engine import workspace as ws
+from calibra.errors import BadInput
 from calibra.project import outcomes as outcome_store
 from calibra.reports.jsonable import to_json
 
@@ -25,12 +26,15 @@ def outcomes(
     """
     rows = outcome_store.load(ws.home(workspace), policy)
     if export is not None:
+        if not export.parent.is_dir():
+            raise BadInput(export, "is in a folder that does not exist")
         ws.write_text(export, "".join(to_json(r, indent=None) + "\n" for r in rows))
     if json_out:
         common.print_json(rows)
         return
     if not rows:
-        common.out.print("no outcome recorded yet: calibra predict DATASET --record-outcome RATE")
+        wrote = f" (wrote an empty {export})" if export is not None else ""
+        common.out.print(f"no outcome recorded yet: calibra predict DATASET --record-outcome RATE{wrote}")
         return
     common.print_table(["recorded", "dataset", "policy", "measured", "predicted", "predictor", "note"],
                        [[str(r["recorded_at"])[:19], r["dataset"], r["policy"] or "any", f"{r['measured']:.2f}",

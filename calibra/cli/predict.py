@@ -65,7 +65,7 @@ def predict(
         check_rate(record_outcome)
     with common.opened(dataset, src, quiet=json_out) as ds:
         if record_outcome is not None:
-            stored = ds.record_outcome(record_outcome, policy, note)
+            stored = ds.record_outcome(record_outcome, policy, note, profile)
         result = ds.predict(policy, profile)
     if record_outcome is not None:
         if json_out:

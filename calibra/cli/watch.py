@@ -14,6 +14,7 @@ from calibra.exit_codes import ExitCode
 from calibra.reports.audit import POLICY_CHUNKS
 from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S
 from calibra.reports.jsonable import to_json
+from calibra.watch.files import HDF5_SUFFIXES
 
 DURATION = re.compile(r"^(?P<n>\d+(\.\d+)?)(?P<unit>s|m|h)?$")
 UNIT_S = {"s": 1, "m": 60, "h": 3600, None: 1}
@@ -174,6 +175,9 @@ def watch(
         raise BadInput(path, "exists and is not empty: --stream records into a new folder")
     if not stream and not path.exists() and not path.parent.is_dir():
         raise BadInput(path, "neither exists nor has a folder to appear in")
+    if not stream and path.is_file() and path.suffix.lower() not in (*HDF5_SUFFIXES, ".mcap"):
+        raise BadInput(path, "is a file calibra watch does not follow: name a recording folder, an HDF5 file "
+                             "or an MCAP bag")
     options = WatchOptions(src.workspace, src.action_key, src.state_key, src.options, policy, control_mode,
                            tolerance_s, settle_s, stale_after_s=parse_duration(stale_after, "--stale-after"),
                            from_start=from_start or stream)

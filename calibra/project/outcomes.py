@@ -19,7 +19,8 @@ from calibra.errors import BadInput
 SCHEMA = pa.schema([
     ("recorded_at", pa.timestamp("us", tz="UTC")), ("dataset", pa.string()), ("source", pa.string()),
     ("fingerprint", pa.string()), ("policy", pa.string()), ("measured", pa.float64()),
-    ("predicted", pa.float64()), ("predictor_version", pa.string()), ("features", pa.string()),
+    ("predicted", pa.float64()), ("predictor_version", pa.string()), ("reference", pa.string()),
+    ("features", pa.string()),
     ("metric_means", pa.string()), ("note", pa.string()), ("calibra_version", pa.string()),
 ])
 
@@ -51,12 +52,14 @@ def record(home: Path, row: dict) -> Path:
     return path
 
 
-def load(home: Path, policy: str | None = None) -> list[dict]:
-    """Every recorded outcome (of ``policy``'s, where given), oldest first, features parsed."""
+def load(home: Path, policy: str | None = None, reference: str | None = None, any_reference: bool = True) -> list[dict]:
+    """Every recorded outcome (of ``policy``'s, where given; with ``any_reference`` False, only
+    those whose features were scored against ``reference``), oldest first, features parsed."""
     d = folder(home)
     files = sorted(d.glob("*.parquet")) if d.is_dir() else []
     rows = [r for p in files for r in pq.read_table(p).to_pylist()]
     for r in rows:
         r["features"] = json.loads(r["features"] or "{}")
         r["metric_means"] = json.loads(r["metric_means"] or "{}")
-    return [r for r in rows if policy is None or r["policy"] == policy]
+    return [r for r in rows if (policy is None or r["policy"] == policy)
+            and (any_reference or r.get("reference") == reference)]

@@ -17,7 +17,7 @@ from scipy.stats import spearmanr
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.project import outcomes as outcome_store
-from calibra.reports.predict import check_policy, fitted_path, heuristic, model
+from calibra.reports.predict import CEILING, check_policy, fitted_path, heuristic, heuristic_weights, model
 
 MIN_OUTCOMES = 10
 RIDGE = 0.05  # pull toward the heuristic's weights, per weight, against the mean squared error
@@ -53,11 +53,12 @@ def calibrate(home: Path, policy: str | None = None) -> dict:
                        f"holds {len(rows)} outcome(s){who}; calibrate needs {MIN_OUTCOMES}: record "
                        f"{MIN_OUTCOMES - len(rows)} more with calibra predict DATASET --record-outcome RATE")
     current = model(home, policy)
-    names = sorted(current["weights"])
+    prior, _ = heuristic_weights(policy)  # always the shipped heuristic: a fit is never pulled toward an
+    names = sorted(prior)                 # earlier fit that saw the outcome it is scored on
     X = np.array([[min(1.0, max(0.0, r["features"].get(k) or 0.0)) for k in names] for r in rows])
     y = np.array([r["measured"] for r in rows])
-    w0, c0 = np.array([current["weights"][k] for k in names]), current["ceiling"]
-    before = np.array([heuristic(r["features"], current["weights"], c0) for r in rows])
+    w0, c0 = np.array([prior[k] for k in names]), CEILING
+    before = np.array([heuristic(r["features"], current["weights"], current["ceiling"]) for r in rows])
     loo = np.empty(len(y))
     for i in range(len(y)):
         keep = np.arange(len(y)) != i
@@ -76,7 +77,8 @@ def calibrate(home: Path, policy: str | None = None) -> dict:
     ws.write_text(path, json.dumps(stored, indent=2))
     moved = sorted(((k, float(weights[i] - w0[i])) for i, k in enumerate(names)), key=lambda kv: -abs(kv[1]))
     return {"version": version, "file": str(path), "policy": policy, "n_outcomes": len(y),
-            "before": {"version": current["version"], **_score(before, y)},
+            "before": {"version": current["version"], **_score(before, y),
+                       "in_sample": current["version"] != "heuristic-1"},  # a fitted model saw these outcomes
             "after_leave_one_out": _score(loo, y), "ceiling": round(ceiling, 4),
             "interval_half_width": stored["interval_half_width"],
             "largest_changes": [{"feature": k, "change": round(v, 4)} for k, v in moved[:6] if abs(v) > 1e-4]}

@@ -8,9 +8,9 @@ what the policy family needs. The heuristic is multiplicative,
     predicted = ceiling * prod_k (1 - w_k * b_k)
 
 with weights per policy family from ``sql/reports/predict_weights.csv`` (or, after ``calibra
-calibrate``, the weights fitted on the workspace's measured outcomes). It is monotone: a worse
-feature never raises the prediction. Recorded outcomes of similar datasets are blended in by
-inverse-distance weighting on the feature vector.
+calibrate``, the weights fitted on the workspace's measured outcomes). The heuristic is monotone:
+a worse feature never raises it. Recorded outcomes of similar datasets then correct it by its
+errors on them, by inverse-distance weighting on the feature vector.
 """
 
 import json
@@ -107,26 +107,28 @@ def distance(a: dict, b: dict) -> float | None:
     return math.sqrt(sum((a[k] - b[k]) ** 2 for k in shared) / len(shared))
 
 
-def blend(heuristic_value: float, bad: dict, recorded: list[dict], half_width: float) -> dict:
-    """The heuristic blended with recorded outcomes by inverse-distance weighting; the heuristic
-    weighs as an outcome PRIOR_DISTANCE away."""
+def blend(heuristic_value: float, bad: dict, recorded: list[dict], half_width: float, m: dict) -> dict:
+    """The heuristic corrected by its errors on recorded outcomes of similar datasets (inverse-
+    distance weighting of measured - predicted); the heuristic's own error weighs as an outcome
+    PRIOR_DISTANCE away with an error of 0. Correcting errors, not replacing values, keeps what
+    the heuristic says of this dataset's features where the neighbours differ from it."""
     near = []
     for r in recorded:
         d = distance(bad, r["features"])
         if d is not None:
-            near.append((d, r))
+            near.append((d, r, r["measured"] - heuristic(r["features"], m["weights"], m["ceiling"])))
     if not near:
         return {"predicted": heuristic_value, "half_width": half_width, "used": [], "alpha": 0.0}
-    prior = 1.0 / PRIOR_DISTANCE ** 2
-    w = [1.0 / max(d, IDW_FLOOR) ** 2 for d, _ in near]
-    estimate = sum(wi * r["measured"] for wi, (_, r) in zip(w, near, strict=True)) / sum(w)
-    alpha = sum(w) / (sum(w) + prior)
-    spread = math.sqrt(sum(wi * (r["measured"] - estimate) ** 2 for wi, (_, r) in zip(w, near, strict=True))
-                       / sum(w))
+    w = [1.0 / max(d, IDW_FLOOR) ** 2 for d, _, _ in near]
+    total = sum(w) + 1.0 / PRIOR_DISTANCE ** 2
+    correction = sum(wi * e for wi, (_, _, e) in zip(w, near, strict=True)) / total
+    alpha = sum(w) / total
+    mean_error = sum(wi * e for wi, (_, _, e) in zip(w, near, strict=True)) / sum(w)
+    spread = math.sqrt(sum(wi * (e - mean_error) ** 2 for wi, (_, _, e) in zip(w, near, strict=True)) / sum(w))
     used = sorted(({"dataset": r["dataset"], "policy": r["policy"], "measured": r["measured"],
-                    "distance": round(d, 4), "recorded_at": str(r["recorded_at"])} for d, r in near),
+                    "distance": round(d, 4), "recorded_at": str(r["recorded_at"])} for d, r, _ in near),
                   key=lambda u: u["distance"])
-    return {"predicted": (1 - alpha) * heuristic_value + alpha * estimate,
+    return {"predicted": heuristic_value + correction,
             "half_width": (1 - alpha) * half_width + alpha * (spread + 0.05), "used": used, "alpha": alpha}
 
 
@@ -134,13 +136,14 @@ def level(p: float) -> str:
     return next(name for low, name in LEVELS if p >= low)
 
 
-def estimate(bad: dict, home: Path | None, policy: str | None) -> dict:
+def estimate(bad: dict, home: Path | None, policy: str | None, reference: str | None = None) -> dict:
     """The prediction for a feature vector: the model in force at ``home`` (fitted or heuristic),
-    blended with the outcomes recorded there."""
+    corrected by the outcomes recorded there whose features were scored the same way (against the
+    same reference, or none)."""
     m = model(home, policy)
     base = heuristic(bad, m["weights"], m["ceiling"])
-    recorded = outcome_store.load(home, policy) if home is not None else []
-    blended = blend(base, bad, recorded, m["interval_half_width"])
+    recorded = outcome_store.load(home, policy, reference, any_reference=False) if home is not None else []
+    blended = blend(base, bad, recorded, m["interval_half_width"], m)
     p = min(1.0, max(0.0, blended["predicted"]))
     half = blended["half_width"]
     return {"predicted": p, "interval": [max(0.0, p - half), min(1.0, p + half)], "heuristic": base, "model": m,
@@ -151,7 +154,7 @@ def predict(cat: Catalog, policy: str | None = None, reference: dict | None = No
     """The prediction for an open dataset as plain data (what ``calibra predict --json`` prints)."""
     check_policy(policy)
     bad, value = features(cat, policy, reference)
-    e = estimate(bad, cat.folder.parents[1], policy)
+    e = estimate(bad, cat.folder.parents[1], policy, reference["name"] if reference else None)
     m, base = e["model"], e["heuristic"]
     penalties = []
     for k, w in m["weights"].items():
@@ -193,15 +196,18 @@ def _next_steps(penalties: list[dict], source: str) -> list[str]:
     return steps
 
 
-def record_outcome(cat: Catalog, measured: float, policy: str | None, note: str | None) -> dict:
-    """Store the measured success rate of a policy trained on this dataset; returns the record."""
+def record_outcome(cat: Catalog, measured: float, policy: str | None, note: str | None,
+                   reference: dict | None = None) -> dict:
+    """Store the measured success rate of a policy trained on this dataset (its features scored
+    against ``reference`` where given, as the prediction shown was); returns the record."""
     check_policy(policy)
     outcome_store.check_rate(measured)
     home = cat.folder.parents[1]
-    prediction = predict(cat, policy)
+    prediction = predict(cat, policy, reference)
     row = {"dataset": cat.folder.name, "source": cat.info["source"], "fingerprint": cat.info.get("fingerprint"),
            "policy": policy, "measured": float(measured), "predicted": prediction["predicted"],
            "predictor_version": prediction["predictor_version"], "features": prediction["features"],
+           "reference": reference["name"] if reference else None,
            "metric_means": {p["feature"]: p["value"] for p in prediction["penalties"]}, "note": note}
     path = outcome_store.record(home, row)
     return {**row, "file": str(path), "prediction": prediction}

@@ -231,13 +231,16 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--rollouts", type=int, default=20)
     ap.add_argument("--out", type=Path, help="also write the JSON here (and the PNG beside it)")
-    ap.add_argument("--from-json", type=Path, help="recompute the summary and the PNG of a saved run (no sweep)")
+    ap.add_argument("--from-json", type=Path, help="redo the calibration, summary and PNG of a saved run's "
+                                                   "measurements (no simulation)")
     args = ap.parse_args()
-    if args.from_json:
+    if args.from_json:  # the measurements kept; the calibration and everything after it done again
         report = json.loads(args.from_json.read_text())
         rows = report["conditions"]
-        calibrated = [r["predicted_calibrated"] for r in rows]
-        report["summary"] = summarise(rows, calibrated, [r["interval_calibrated"] for r in rows])
+        calibrated, cal_intervals, report["calibration_skipped"] = leave_one_type_out(rows)
+        for r, c, ci in zip(rows, calibrated, cal_intervals, strict=True):
+            r["predicted_calibrated"], r["interval_calibrated"] = c, ci
+        report["summary"] = summarise(rows, calibrated, cal_intervals)
         scatter(rows, calibrated, (args.out or args.from_json).with_suffix(".png"))
         emit(report, args.out or args.from_json)
         return
