@@ -2,4 +2,5 @@
 
 from calibra.cli.entry import run
 
-run()
+if __name__ == "__main__":  # not when a worker process imports the main module (calibra serve's SQL)
+    run()

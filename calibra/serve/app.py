@@ -5,18 +5,18 @@ Nothing here writes: the coreset endpoint chooses without keeping the choice, an
 endpoint is calibra.serve.readonly_sql's.
 """
 
-import threading
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Annotated
 
-import duckdb
+import anyio
 from fastapi import FastAPI, HTTPException, Query, Request
 from fastapi.responses import HTMLResponse, JSONResponse
 from pydantic import BaseModel, Field
 from starlette.middleware.trustedhost import TrustedHostMiddleware
 
 from calibra import __version__
+from calibra.engine import workspace as ws
 from calibra.errors import BadInput, CalibraError, UnknownDataset
 from calibra.reports import references
 from calibra.reports.jsonable import to_json
@@ -27,7 +27,8 @@ from calibra.serve import readonly_sql
 from calibra.serve.workspace_view import WorkspaceView
 
 MAX_BODY_BYTES = 64 * 1024
-SQL_CONCURRENCY = 4  # SQL requests at once; more wait for none of the threads the other endpoints need
+SQL_CONCURRENCY = 4  # SQL queries (worker processes) at once
+SQL_QUEUE = 64  # SQL requests waiting for one of them; beyond, 429
 DASHBOARD = Path(__file__).with_name("dashboard.html")
 TRACE_POINTS = 600
 PAGE = 1000
@@ -53,7 +54,7 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S,
     ``allowed_hosts``: the Host headers answered (a page on another site that rebinds its DNS name to
     127.0.0.1 sends its own name, and is refused); None answers any."""
     view = WorkspaceView(home)
-    sql_slots = threading.BoundedSemaphore(SQL_CONCURRENCY)
+    sql_limiter = anyio.CapacityLimiter(SQL_CONCURRENCY)
 
     @asynccontextmanager
     async def lifespan(_):
@@ -197,24 +198,21 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S,
                  "control_mode": p.get("control_mode")} for n, p in sorted(references.all_references(home).items())]
 
     @app.post("/api/v1/sql", summary="A read-only SELECT over a dataset's views, or over nothing")
-    def sql(body: SqlRequest) -> dict:
-        if not sql_slots.acquire(blocking=False):
-            raise HTTPException(429, f"{SQL_CONCURRENCY} SQL queries are running already: try again shortly")
-        try:
-            return run_query(body)
-        finally:
-            sql_slots.release()
+    async def sql(body: SqlRequest) -> dict:
+        # Queued without holding a thread (the other endpoints' pool stays free): at most
+        # SQL_CONCURRENCY worker processes at once, SQL_QUEUE requests waiting, the rest told to retry.
+        if sql_limiter.borrowed_tokens + sql_limiter.statistics().tasks_waiting >= SQL_CONCURRENCY + SQL_QUEUE:
+            raise HTTPException(429, f"{SQL_CONCURRENCY + SQL_QUEUE} SQL queries are running or waiting: "
+                                     "try again shortly")
+        return await anyio.to_thread.run_sync(run_query, body, limiter=sql_limiter)
 
     def run_query(body: SqlRequest) -> dict:
         if body.dataset is None:
-            con = readonly_sql.sandbox_memory(duckdb.connect(":memory:"))
-            try:
-                table, truncated = readonly_sql.run_bounded(con, body.sql, body.max_rows, sql_time_limit_s)
-            finally:
-                con.close()
+            table, truncated = readonly_sql.run_isolated(None, None, None, body.sql, body.max_rows, sql_time_limit_s)
         else:
-            with view.dataset(body.dataset) as (_, cursor):
-                table, truncated = readonly_sql.run_bounded(cursor, body.sql, body.max_rows, sql_time_limit_s)
+            opened = view.opened(body.dataset)
+            table, truncated = readonly_sql.run_isolated(str(opened.folder / ws.CATALOG_DB), str(opened.folder),
+                                                         opened.info, body.sql, body.max_rows, sql_time_limit_s)
         return {"columns": table.column_names, "rows": table.to_pylist(), "n_rows": table.num_rows,
                 "truncated": truncated}
 

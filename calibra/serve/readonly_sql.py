@@ -5,8 +5,11 @@ Three walls, each enough on its own for what it covers: the statement must be a 
 (no COPY, ATTACH, INSTALL, SET, CREATE); the dataset's database is opened read-only; and the
 connection is sandboxed for good (external access off, only the dataset's folders readable,
 configuration locked), so a table function such as read_csv('/etc/passwd') is refused by DuckDB.
+And each query runs in a worker process of its own with its address space capped and a deadline,
+because DuckDB builds some results (a list per row, say) before any limit of its own applies.
 """
 
+import sys
 import threading
 import time
 
@@ -22,6 +25,8 @@ MAX_SQL_CHARS = 20_000
 MAX_ROWS = 10_000
 MAX_BYTES = 8 << 20  # of the result in Arrow memory; JSON is about the same or smaller
 TIME_LIMIT_S = 10.0
+WORKER_MEMORY_BYTES = 2 << 30  # a query's whole process: over it, DuckDB fails to allocate and says so
+GRACE_S = 3.0  # past the time limit, the worker is killed if DuckDB's own interrupt did not stop it
 
 
 def check_statement(sql: str) -> None:
@@ -72,6 +77,8 @@ def run_bounded(con: duckdb.DuckDBPyConnection, sql: str, max_rows: int = MAX_RO
         table = pa.Table.from_batches(batches, schema=reader.schema)
     except duckdb.InterruptException:
         raise QueryError(f"the query ran past the time limit of {time_limit_s:g} s and was stopped") from None
+    except duckdb.OutOfMemoryException:
+        raise QueryError("the query needs more memory than a query may use: select fewer or smaller rows") from None
     except (duckdb.Error, pa.ArrowException, OSError) as exc:  # the Arrow reader reports DuckDB's errors as its own
         if "INTERRUPT" in str(exc):
             raise QueryError(f"the query ran past the time limit of {time_limit_s:g} s and was stopped") from None
@@ -80,3 +87,106 @@ def run_bounded(con: duckdb.DuckDBPyConnection, sql: str, max_rows: int = MAX_RO
         timer.cancel()
     truncated = table.num_rows > max_rows
     return table.slice(0, max_rows), truncated
+
+
+def _worker(send, database: str | None, folder: str | None, info: dict | None, sql: str, max_rows: int,
+            time_limit_s: float) -> None:
+    """One query in a process of its own: capped, connected, sandboxed, run; the rows sent back as
+    Arrow IPC, or the error as text."""
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (WORKER_MEMORY_BYTES, WORKER_MEMORY_BYTES))
+    try:
+        if database is None:
+            con = sandbox_memory(duckdb.connect(":memory:"))
+        else:
+            from pathlib import Path
+
+            from calibra.reports.query import sandbox
+
+            con = duckdb.connect(database, read_only=True)
+            con.execute(f"SET memory_limit = '{MEMORY_LIMIT}'")
+            sandbox(con, Path(folder), info)
+        table, truncated = run_bounded(con, sql, max_rows, time_limit_s)
+        sink = pa.BufferOutputStream()
+        with pa.ipc.new_stream(sink, table.schema) as writer:
+            writer.write_table(table)
+        send.send(("ok", sink.getvalue().to_pybytes(), truncated))
+    except QueryError as exc:
+        send.send(("error", str(exc), False))
+    except duckdb.OutOfMemoryException:
+        send.send(("error", f"the query needs more than the {WORKER_MEMORY_BYTES >> 30} GB a query may use", False))
+    except Exception as exc:  # noqa: BLE001 - whatever it was, the caller gets one line
+        send.send(("error", f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc) else ''}", False))
+
+
+_CONTEXT = None
+
+
+def _isolatable() -> bool:
+    """Whether a worker can start: multiprocessing re-imports the main module in it, which a script
+    read from stdin does not have (a server started that way queries in its own process)."""
+    import os
+
+    main = sys.modules.get("__main__")
+    if getattr(getattr(main, "__spec__", None), "name", None):
+        return True
+    path = getattr(main, "__file__", None)
+    return path is None or os.path.isfile(path)
+
+
+def _in_process(database, folder, info, sql, max_rows, time_limit_s) -> tuple[pa.Table, bool]:
+    from pathlib import Path
+
+    from calibra.reports.query import sandbox
+
+    con = sandbox_memory(duckdb.connect(":memory:")) if database is None else duckdb.connect(database, read_only=True)
+    try:
+        if database is not None:
+            sandbox(con, Path(folder), info)
+        return run_bounded(con, sql, max_rows, time_limit_s)
+    finally:
+        con.close()
+
+
+def _context():
+    global _CONTEXT
+    if _CONTEXT is None:
+        import multiprocessing
+
+        # forkserver: workers fork from a clean process that imported DuckDB once, never from the
+        # server's own (its threads and DuckDB's make fork unsafe), and start in milliseconds.
+        _CONTEXT = multiprocessing.get_context("forkserver")
+        _CONTEXT.set_forkserver_preload(["duckdb", "pyarrow", "calibra.serve.readonly_sql"])
+    return _CONTEXT
+
+
+def run_isolated(database: str | None, folder: str | None, info: dict | None, sql: str,
+                 max_rows: int = MAX_ROWS, time_limit_s: float = TIME_LIMIT_S) -> tuple[pa.Table, bool]:
+    """``run_bounded`` in a worker process (see the module's note): on ``database``, a dataset's
+    catalog opened read-only and sandboxed to ``folder``, or on an in-memory database when None."""
+    check_statement(sql)  # refused here already: no process for a statement that cannot run
+    if not _isolatable():
+        return _in_process(database, folder, info, sql, max_rows, time_limit_s)
+    ctx = _context()
+    receive, send = ctx.Pipe(duplex=False)
+    worker = ctx.Process(target=_worker, args=(send, database, folder, info, sql, max_rows, time_limit_s),
+                         daemon=True)
+    worker.start()
+    send.close()
+    try:
+        if not receive.poll(time_limit_s + GRACE_S):
+            raise QueryError(f"the query ran past the time limit of {time_limit_s:g} s and was stopped")
+        try:
+            kind, payload, truncated = receive.recv()
+        except EOFError:  # the worker died without a word
+            raise QueryError("the query's worker process ended without an answer (out of memory, or it could not "
+                             "start: the server's log says which)") from None
+    finally:
+        if worker.is_alive():
+            worker.kill()
+        worker.join(5)
+        receive.close()
+    if kind == "error":
+        raise QueryError(payload)
+    return pa.ipc.open_stream(payload).read_all(), truncated

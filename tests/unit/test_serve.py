@@ -115,6 +115,10 @@ def test_the_sql_endpoint_answers_rows_and_is_bounded(served):
     wide = client.post("/api/v1/sql", json={"sql": "SELECT repeat('x', 1000000) AS s FROM range(10)",
                                             "max_rows": 10})
     assert wide.status_code == 400 and "MB" in wide.json()["error"]
+    started = time.perf_counter()  # gigabytes of lists built in one step: the worker's cap stops it
+    huge = client.post("/api/v1/sql", json={"sql": "SELECT range(1000000) AS r FROM range(1000)"})
+    assert huge.status_code == 400 and time.perf_counter() - started < 10
+    assert any(w in huge.json()["error"] for w in ("memory", "time limit", "MB")), huge.json()
     started = time.perf_counter()
     slow = client.post("/api/v1/sql", json={"sql": "SELECT sum(a.range * b.range) FROM range(200000) a, "
                                                    "range(200000) b"})
