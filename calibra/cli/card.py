@@ -10,9 +10,9 @@ from calibra.cli import common
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.reports import references
-from calibra.reports.audit import POLICY_CHUNKS
+from calibra.reports.audit import check_policy
 from calibra.reports.card import replace_card
-from calibra.reports.profile import CONTROL_MODES
+from calibra.reports.profile import check_control_mode
 
 
 @common.handle_errors
@@ -34,10 +34,8 @@ def card(
 
     Example: calibra card lerobot/pusht --push
     """
-    if policy is not None and policy not in POLICY_CHUNKS:
-        raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
-    if control_mode is not None and control_mode not in CONTROL_MODES:
-        raise BadInput(control_mode, f"is not a control mode ({', '.join(CONTROL_MODES)})")
+    check_policy(policy)
+    check_control_mode(control_mode)
     target = repo_id or (hub.parse_hub_id(dataset) or (None,))[0]
     if push and target is None:
         raise BadInput(dataset, "is not a Hub dataset: name the repo to push to with --repo-id")

@@ -5,10 +5,9 @@ from typing import Annotated
 import typer
 
 from calibra.cli import common
-from calibra.errors import BadInput
 from calibra.reports import references
-from calibra.reports.audit import POLICY_CHUNKS
-from calibra.reports.profile import CONTROL_MODES
+from calibra.reports.audit import check_policy
+from calibra.reports.profile import check_control_mode
 
 VERDICT_STYLE = {"CERTIFIED": "bold green", "PROVISIONALLY CERTIFIED": "bold yellow", "NOT CERTIFIED": "bold red"}
 
@@ -48,10 +47,8 @@ def certify(
 
     Example: calibra certify ../shared/data/lerobot_v30_piper_act_grape --policy act --strict
     """
-    if policy is not None and policy not in POLICY_CHUNKS:
-        raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
-    if control_mode is not None and control_mode not in CONTROL_MODES:
-        raise BadInput(control_mode, f"is not a control mode ({', '.join(CONTROL_MODES)})")
+    check_policy(policy)
+    check_control_mode(control_mode)
     profile = references.load(reference, src.workspace) if reference else None
     with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.certify(profile, policy, control_mode, strict)

@@ -7,7 +7,7 @@ import typer
 from calibra.cli import common, render
 from calibra.exit_codes import ExitCode
 from calibra.reports import references
-from calibra.reports.predict import check_policy
+from calibra.reports.audit import check_policy
 
 STYLE = {"GOOD": "green", "FAIR": "yellow", "POOR": "red", "CRITICAL": "bold red"}
 EXIT = {"GOOD": ExitCode.OK, "FAIR": ExitCode.WARN, "POOR": ExitCode.FAIL, "CRITICAL": ExitCode.FAIL}

@@ -12,7 +12,7 @@ from calibra.coreset.prune import DEFAULT_ENTROPY_WEIGHT, STRATEGIES, check_opti
 from calibra.coreset.quality import Thresholds
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
-from calibra.reports.audit import POLICY_CHUNKS
+from calibra.reports.audit import check_policy
 
 _T = Thresholds()
 
@@ -75,8 +75,7 @@ def prune(
     Example: calibra prune ../shared/data/lerobot_v21_unitree_g1_inspire --keep 0.3 --out coreset.json
     """
     # Every option is checked before landing: a bad value costs nothing and overwrites nothing.
-    if policy is not None and policy not in POLICY_CHUNKS:
-        raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
+    check_policy(policy)
     check_options(keep, strategy)
     if not 0 <= entropy_weight <= 1:
         raise BadInput(str(entropy_weight), "--entropy-weight must be in [0, 1]")

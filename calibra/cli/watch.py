@@ -11,7 +11,7 @@ import typer
 from calibra.cli import common
 from calibra.errors import BadInput
 from calibra.exit_codes import ExitCode
-from calibra.reports.audit import POLICY_CHUNKS
+from calibra.reports.audit import check_policy
 from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S
 from calibra.reports.jsonable import to_json
 from calibra.watch.files import HDF5_SUFFIXES
@@ -167,8 +167,7 @@ def watch(
     """
     from calibra.watch.session import Session, WatchOptions
 
-    if policy is not None and policy not in POLICY_CHUNKS:
-        raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
+    check_policy(policy)
     if src.engine not in (None, "embedded"):
         raise BadInput("--engine", "calibra watch runs on the embedded engine (one episode at a time)")
     if stream and path.exists() and any(path.iterdir()):

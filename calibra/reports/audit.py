@@ -5,6 +5,7 @@ import math
 
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
+from calibra.errors import BadInput
 from calibra.reports.query import run_sql
 
 OUTLIER_LIMIT = 25
@@ -12,6 +13,13 @@ OUTLIER_LIMIT = 25
 # fill one chunk. ACT (Zhao et al. 2023) 100; Diffusion Policy (Chi et al. 2023) horizon 16;
 # GR00T N1 and pi0 action horizons 16 and 50.
 POLICY_CHUNKS = {"act": 100, "diffusion": 16, "gr00t": 16, "pi0": 50}
+
+
+def check_policy(policy: str | None) -> str | None:
+    """``policy`` if it is a policy family calibra knows (or None); else BadInput."""
+    if policy is not None and policy not in POLICY_CHUNKS:
+        raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
+    return policy
 
 
 def _rows(cat: Catalog, report_sql: str, **params) -> list[dict]:

@@ -17,7 +17,8 @@ from scipy.stats import spearmanr
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.project import outcomes as outcome_store
-from calibra.reports.predict import CEILING, check_policy, fitted_path, heuristic, heuristic_weights, model
+from calibra.reports.audit import check_policy
+from calibra.reports.predict import CEILING, fitted_path, heuristic, heuristic_weights, model
 
 MIN_OUTCOMES = 10
 RIDGE = 0.05  # pull toward the heuristic's weights, per weight, against the mean squared error

@@ -19,10 +19,9 @@ from pathlib import Path
 
 from calibra.engine import workspace as ws
 from calibra.engine.open import Catalog
-from calibra.errors import BadInput
 from calibra.project import outcomes as outcome_store
 from calibra.reports import score as score_report
-from calibra.reports.audit import POLICY_CHUNKS
+from calibra.reports.audit import check_policy
 from calibra.reports.query import run_sql
 from calibra.reports.tables import read_csv
 
@@ -35,12 +34,6 @@ HALF_WIDTH = 0.2  # the uncalibrated heuristic's interval: it has not seen a sin
 PRIOR_DISTANCE = 0.15  # the heuristic counts as an outcome this far away when outcomes are blended in
 IDW_FLOOR = 0.02  # distances below this count as this (two runs on one dataset are not infinitely sure)
 EXTRA_FEATURES = ("failed_demo_fraction", "nan_episode_fraction", "too_few_episodes")
-
-
-def check_policy(policy: str | None) -> str | None:
-    if policy is not None and policy not in POLICY_CHUNKS:
-        raise BadInput(policy, f"is not a policy family ({', '.join(POLICY_CHUNKS)})")
-    return policy
 
 
 def heuristic_weights(policy: str | None) -> tuple[dict[str, float], dict[str, str]]:

@@ -5,9 +5,17 @@ import datetime
 from calibra import __version__
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
+from calibra.errors import BadInput
 from calibra.reports.query import run_sql
 
 CONTROL_MODES = ("position", "velocity")
+
+
+def check_control_mode(mode: str | None) -> str | None:
+    """``mode`` if it is a control mode calibra knows (or None); else BadInput."""
+    if mode is not None and mode not in CONTROL_MODES:
+        raise BadInput(mode, f"is not a control mode ({', '.join(CONTROL_MODES)})")
+    return mode
 
 
 def scalar_metrics(cat: Catalog) -> list[str]:

@@ -17,11 +17,11 @@ from starlette.middleware.trustedhost import TrustedHostMiddleware
 
 from calibra import __version__
 from calibra.engine import workspace as ws
-from calibra.errors import BadInput, CalibraError, UnknownDataset
+from calibra.errors import CalibraError, UnknownDataset
 from calibra.reports import references
+from calibra.reports.audit import check_policy
 from calibra.reports.jsonable import to_json
-from calibra.reports.predict import check_policy
-from calibra.reports.profile import CONTROL_MODES
+from calibra.reports.profile import check_control_mode
 from calibra.reports.query import run_sql
 from calibra.serve import readonly_sql
 from calibra.serve.workspace_view import WorkspaceView
@@ -125,8 +125,7 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S,
     def certify(name: str, reference: str | None = None, policy: str | None = None,
                 control_mode: str | None = None, strict: bool = False) -> dict:
         check_policy(policy)
-        if control_mode is not None and control_mode not in CONTROL_MODES:
-            raise BadInput(control_mode, f"is not a control mode ({', '.join(CONTROL_MODES)})")
+        check_control_mode(control_mode)
         return report(name, "certify", lambda ds: ds.certify(reference, policy, control_mode, strict),
                       reference=reference, policy=policy, control_mode=control_mode, strict=strict)
 
