@@ -42,12 +42,17 @@ def dataset_folder(root: Path, identity: str, display_name: str) -> Path:
     return root / DATASETS_DIR / f"{name}-{digest}"
 
 
+def is_landed(folder: Path) -> bool:
+    """Whether ``folder``'s landing finished (its dataset.json and catalog exist)."""
+    return (folder / DATASET_JSON).is_file() and (folder / CATALOG_DB).is_file()
+
+
 def landed_folders(root: Path) -> list[Path]:
-    """Every dataset folder whose landing finished (its dataset.json exists)."""
+    """Every dataset folder whose landing finished."""
     base = root / DATASETS_DIR
     if not base.is_dir():
         return []
-    return sorted(p for p in base.iterdir() if (p / DATASET_JSON).is_file() and (p / CATALOG_DB).is_file())
+    return sorted(p for p in base.iterdir() if is_landed(p))
 
 
 def umask() -> int:

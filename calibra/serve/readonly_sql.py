@@ -52,11 +52,29 @@ def sandbox_memory(con: duckdb.DuckDBPyConnection) -> duckdb.DuckDBPyConnection:
     return con
 
 
+def sandboxed(database: str | None, folder, info: dict | None) -> duckdb.DuckDBPyConnection:
+    """A dataset's catalog opened read-only, memory-capped and sandboxed to its folders; the
+    locked in-memory database when ``database`` is None. Where the database is already sandboxed
+    in this process (DuckDB shares one per file), its settings are locked, and already these."""
+    if database is None:
+        return sandbox_memory(duckdb.connect(":memory:"))
+    from pathlib import Path
+
+    from calibra.reports.query import sandbox
+
+    con = duckdb.connect(database, read_only=True)
+    if not con.execute("SELECT current_setting('lock_configuration')").fetchall()[0][0]:
+        con.execute(f"SET memory_limit = '{MEMORY_LIMIT}'")
+    sandbox(con, Path(folder), info)
+    return con
+
+
 def run_bounded(con: duckdb.DuckDBPyConnection, sql: str, max_rows: int = MAX_ROWS,
                 time_limit_s: float = TIME_LIMIT_S) -> tuple[pa.Table, bool]:
     """The rows of a checked ``sql`` on ``con`` (at most ``max_rows``; whether more there were),
     interrupted after ``time_limit_s``."""
     check_statement(sql)
+    late = f"the query ran past the time limit of {time_limit_s:g} s and was stopped"
     timer = threading.Timer(time_limit_s, con.interrupt)
     timer.start()
     started = time.monotonic()
@@ -76,12 +94,12 @@ def run_bounded(con: duckdb.DuckDBPyConnection, sql: str, max_rows: int = MAX_RO
             batches.append(batch)
         table = pa.Table.from_batches(batches, schema=reader.schema)
     except duckdb.InterruptException:
-        raise QueryError(f"the query ran past the time limit of {time_limit_s:g} s and was stopped") from None
+        raise QueryError(late) from None
     except duckdb.OutOfMemoryException:
         raise QueryError("the query needs more memory than a query may use: select fewer or smaller rows") from None
     except (duckdb.Error, pa.ArrowException, OSError) as exc:  # the Arrow reader reports DuckDB's errors as its own
         if "INTERRUPT" in str(exc):
-            raise QueryError(f"the query ran past the time limit of {time_limit_s:g} s and was stopped") from None
+            raise QueryError(late) from None
         raise QueryError(str(exc).strip()) from None
     finally:
         timer.cancel()
@@ -97,25 +115,14 @@ def _worker(send, database: str | None, folder: str | None, info: dict | None, s
 
     resource.setrlimit(resource.RLIMIT_AS, (WORKER_MEMORY_BYTES, WORKER_MEMORY_BYTES))
     try:
-        if database is None:
-            con = sandbox_memory(duckdb.connect(":memory:"))
-        else:
-            from pathlib import Path
-
-            from calibra.reports.query import sandbox
-
-            con = duckdb.connect(database, read_only=True)
-            con.execute(f"SET memory_limit = '{MEMORY_LIMIT}'")
-            sandbox(con, Path(folder), info)
+        con = sandboxed(database, folder, info)
         table, truncated = run_bounded(con, sql, max_rows, time_limit_s)
         sink = pa.BufferOutputStream()
         with pa.ipc.new_stream(sink, table.schema) as writer:
             writer.write_table(table)
         send.send(("ok", sink.getvalue().to_pybytes(), truncated))
-    except QueryError as exc:
+    except QueryError as exc:  # run_bounded's: a DuckDB error, the time limit, out of memory, the byte cap
         send.send(("error", str(exc), False))
-    except duckdb.OutOfMemoryException:
-        send.send(("error", f"the query needs more than the {WORKER_MEMORY_BYTES >> 30} GB a query may use", False))
     except Exception as exc:  # noqa: BLE001 - whatever it was, the caller gets one line
         send.send(("error", f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc) else ''}", False))
 
@@ -136,14 +143,8 @@ def _isolatable() -> bool:
 
 
 def _in_process(database, folder, info, sql, max_rows, time_limit_s) -> tuple[pa.Table, bool]:
-    from pathlib import Path
-
-    from calibra.reports.query import sandbox
-
-    con = sandbox_memory(duckdb.connect(":memory:")) if database is None else duckdb.connect(database, read_only=True)
+    con = sandboxed(database, folder, info)
     try:
-        if database is not None:
-            sandbox(con, Path(folder), info)
         return run_bounded(con, sql, max_rows, time_limit_s)
     finally:
         con.close()

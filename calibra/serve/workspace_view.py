@@ -19,7 +19,6 @@ from calibra.dataset import Dataset
 from calibra.engine import workspace as ws
 from calibra.engine.open import Catalog
 from calibra.errors import UnknownDataset
-from calibra.reports.query import sandbox
 from calibra.serve import readonly_sql
 
 CACHE_ENTRIES = 256
@@ -50,10 +49,10 @@ class WorkspaceView:
 
     def opened(self, name: str) -> Opened:
         """The dataset ``name`` (a folder of the workspace, never a path), opened or reopened."""
-        folders = {p.name: p for p in ws.landed_folders(self.home)}
-        if name not in folders:
+        folder = self.home / ws.DATASETS_DIR / name
+        # A plain folder name, and landed (the workspace is not listed on every request)
+        if Path(name).name != name or name in ("", ".", "..") or not ws.is_landed(folder):
             raise UnknownDataset(f"no dataset named '{name}' is landed in this workspace (see /api/v1/datasets)")
-        folder = folders[name]
         with self._lock:
             current = self._opened.get(name)
             stamp = self._stamp(folder)
@@ -61,19 +60,14 @@ class WorkspaceView:
                 if current is not None:
                     self._retire(current.con)
                 info = json.loads((folder / ws.DATASET_JSON).read_text())
-                # Not catalog.connect: DuckDB shares one database per file in a process, and where
-                # another view sandboxed it already, its settings are locked (and already right).
-                con = duckdb.connect(str(folder / ws.CATALOG_DB), read_only=True)
-                if not con.execute("SELECT current_setting('lock_configuration')").fetchall()[0][0]:
-                    con.execute(f"SET memory_limit = '{readonly_sql.MEMORY_LIMIT}'")
-                sandbox(con, folder, info)
+                con = readonly_sql.sandboxed(str(folder / ws.CATALOG_DB), folder, info)
                 current = self._opened[name] = Opened(folder, info, stamp, con)
             return current
 
     @contextmanager
-    def dataset(self, name: str):
+    def dataset(self, name: str, opened: Opened | None = None):
         """A Dataset over a fresh cursor of ``name``'s sandboxed connection, for one request."""
-        opened = self.opened(name)
+        opened = opened or self.opened(name)
         with opened.lock:  # the connection refuses a second call while one makes a cursor
             cursor = opened.con.cursor()
         try:
@@ -89,7 +83,7 @@ class WorkspaceView:
             if full in self._cache:
                 self._cache.move_to_end(full)
                 return self._cache[full]
-        with self.dataset(name) as (ds, _):
+        with self.dataset(name, opened) as (ds, _):
             value = compute(ds)
         with self._lock:
             self._cache[full] = value
