@@ -5,9 +5,9 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from calibra.adapters import lerobot_layout as layout
+from calibra.engine import workspace as ws
 from calibra.synth.arm import Episode
 
 IMAGE_KEY = "observation.images.front"
@@ -83,10 +83,7 @@ class LeRobotV21Writer:
         """Write one episode (``table``: its frames, when the caller built or wrote them)."""
         table = table if table is not None else self.table(ep)
         path = self.path(ep)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        pq.write_table(table, tmp)
-        tmp.rename(path)
+        ws.write_parquet(path, table)  # under a temporary name, then renamed
         self.record(ep)
         return path
 
@@ -104,7 +101,7 @@ class LeRobotV21Writer:
         with open(self.root / layout.TASKS_JSONL, "w") as f:
             for task, i in self.tasks.items():
                 f.write(json.dumps({"task_index": i, "task": task}) + "\n")
-        _write_replacing(self.root / layout.INFO_PATH, json.dumps(self.info(), indent=2))
+        ws.write_json(self.root / layout.INFO_PATH, self.info())
 
     def info(self) -> dict:
         features = {
@@ -144,14 +141,8 @@ class LeRobotV21Writer:
         stats = {"action": _stats(np.concatenate([ep.action for ep in eps])),
                  "observation.state": _stats(np.concatenate([ep.state for ep in eps])),
                  "timestamp": _stats(np.concatenate([ep.timestamp for ep in eps]))}
-        _write_replacing(self.root / layout.STATS_JSON, json.dumps(stats, indent=2))
+        ws.write_json(self.root / layout.STATS_JSON, stats)
         return self.root
-
-
-def _write_replacing(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.rename(path)
 
 
 def write_lerobot_v21(
