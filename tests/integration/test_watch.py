@@ -60,11 +60,17 @@ def _watch(root, workspace, record, expected: int, **options) -> list[tuple[str,
     return events
 
 
-def _check_verdicts(events, n=N):
+def _judged_once(events, n=N) -> dict:
+    """The verdicts by episode, after checking that each of the n episodes got exactly one and that
+    no landing failed."""
     verdicts = [d for kind, d in events if kind == "verdict"]
     assert sorted(v["episode_index"] for v in verdicts) == list(range(n))  # each exactly once
     assert not [d for kind, d in events if kind == "error"]
-    by = {v["episode_index"]: v for v in verdicts}
+    return {v["episode_index"]: v for v in verdicts}
+
+
+def _check_verdicts(events, n=N):
+    by = _judged_once(events, n)
     assert by[DROPPED]["verdict"] == "FAIL" and by[DROPPED]["headline"]["check"] == "dropped_frames"
     assert by[NAN]["verdict"] == "FAIL" and by[NAN]["headline"]["check"] == "nan_values"
     assert all(by[e]["verdict"] == "PASS" for e in range(n) if e not in (DROPPED, NAN)), \
@@ -155,9 +161,7 @@ def test_hdf5_recording_one_file_per_episode_held_open_while_written(tmp_path):
             time.sleep(0.3)
 
     events = _watch(root, tmp_path / "ws", record, N, source_options={"fps": FPS})
-    by = {d["episode_index"]: d for kind, d in events if kind == "verdict"}
-    assert sorted(by) == list(range(N))
-    assert not [d for kind, d in events if kind == "error"]
+    by = _judged_once(events)
     assert by[NAN]["verdict"] == "FAIL" and by[NAN]["headline"]["check"] == "nan_values"
     # HDF5 stores no clock: frames are placed on the fps grid, so dropped frames cannot show here
     with calibra.open(root, workspace=tmp_path / "ws", source_options={"fps": FPS}) as ds:
@@ -232,8 +236,7 @@ def test_mcap_bags_one_per_episode(tmp_path):
             time.sleep(0.3)
 
     events = _watch(root, tmp_path / "ws", record, N, source_options={"fps": FPS})
-    by = {d["episode_index"]: d for kind, d in events if kind == "verdict"}
-    assert sorted(by) == list(range(N)) and not [d for kind, d in events if kind == "error"]
+    by = _judged_once(events)
     assert by[DROPPED]["verdict"] == "FAIL" and by[DROPPED]["headline"]["check"] == "dropped_frames"
 
 
@@ -263,8 +266,7 @@ def test_robomimic_demos_appended_to_one_file(tmp_path):
             time.sleep(0.3)
 
     events = _watch(path, tmp_path / "ws", record, N, source_options={"fps": FPS})
-    by = {d["episode_index"]: d for kind, d in events if kind == "verdict"}
-    assert sorted(by) == list(range(N)) and not [d for kind, d in events if kind == "error"]
+    by = _judged_once(events)
     assert by[NAN]["verdict"] == "FAIL" and by[NAN]["headline"]["check"] == "nan_values"
 
 
