@@ -17,7 +17,8 @@ LEROBOT_TOLERANCE_S = 1e-4  # LeRobotDataset's default tolerance_s
 VERDICTS = ("PASS", "WARN", "FAIL")
 
 
-def _drop_command(source: str, episodes: list[int]) -> str:
+def drop_command(source: str, episodes: list[int]) -> str:
+    """The command that writes ``source`` without ``episodes``."""
     return f"calibra fix {source} --out FIXED --drop-episodes {','.join(map(str, episodes))}"
 
 
@@ -65,5 +66,5 @@ def episode_verdicts(cat: Catalog, episodes: list[int], policy: str | None = Non
                                for c in mine],
                     "remediation": remediation, "n_frames": fact.get("n_frames"),
                     "rate_hz": 1 / dt if dt else None, "nearest_distance": fact.get("nearest_distance"),
-                    "drop_command": _drop_command(cat.info["source"], [e]) if mine else None})
+                    "drop_command": drop_command(cat.info["source"], [e]) if mine else None})
     return out

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from calibra.dataset import open_dataset
 from calibra.errors import CalibraError
-from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S
+from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S, drop_command
 from calibra.watch import files
 
 META_PATIENCE_S = 2.0  # how long meta/ may disagree with the data while nothing is written
@@ -190,6 +190,5 @@ class Session:
         return {"path": str(self.root), "seconds": round(time.monotonic() - self.started_at, 1),
                 "episodes": len(self.verdicts), "pass": len(by["PASS"]), "warn": len(by["WARN"]),
                 "fail": len(by["FAIL"]), "failed_episodes": by["FAIL"], "warned_episodes": by["WARN"],
-                "drop_command": (f"calibra fix {self.root} --out FIXED --drop-episodes "
-                                 f"{','.join(map(str, by['FAIL']))}") if by["FAIL"] else None,
+                "drop_command": drop_command(str(self.root), by["FAIL"]) if by["FAIL"] else None,
                 "interrupted": interrupted}
