@@ -123,16 +123,19 @@ def _loo_linear(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def leave_one_type_out(rows: list[dict]) -> tuple[list[float | None], list[list[float] | None], str | None]:
-    """Each condition predicted after calibrate fitted on the other defect types' outcomes."""
+    """Each condition predicted after calibrate fitted on the other defect types' outcomes (a clean
+    condition: on every other condition)."""
     from calibra.project import outcomes as outcome_store
     from calibra.reports.calibrate import MIN_OUTCOMES, calibrate
     from calibra.reports.predict import estimate
 
     kinds = sorted({r["defect"] for r in rows if r["defect"] != "clean"})
+    folds = [[i for i, r in enumerate(rows) if r["defect"] == kind] for kind in kinds]
+    folds += [[i] for i, r in enumerate(rows) if r["defect"] == "clean"]
     predicted: list = [None] * len(rows)
     intervals: list = [None] * len(rows)
-    for kind in kinds:
-        others = [r for r in rows if r["defect"] != kind]
+    for held in folds:
+        others = [r for i, r in enumerate(rows) if i not in held]
         if len(others) < MIN_OUTCOMES:
             return predicted, intervals, (f"{len(others)} conditions outside a defect type: calibrate needs "
                                           f"{MIN_OUTCOMES}")
@@ -144,24 +147,9 @@ def leave_one_type_out(rows: list[dict]) -> tuple[list[float | None], list[list[
                                             "predictor_version": "heuristic-1", "features": r["features"],
                                             "note": "closed loop"})
             calibrate(home)
-            for i, r in enumerate(rows):
-                if r["defect"] == kind:
-                    e = estimate(r["features"], home, None)
-                    predicted[i], intervals[i] = e["predicted"], e["interval"]
-        finally:
-            shutil.rmtree(home, ignore_errors=True)
-    clean = [i for i, r in enumerate(rows) if r["defect"] == "clean"]
-    for i in clean:  # the clean condition: calibrated on every defect type
-        home = Path(tempfile.mkdtemp(prefix="calibra-lodo-"))
-        try:
-            for r in (r for j, r in enumerate(rows) if j != i):
-                outcome_store.record(home, {"dataset": r["name"], "source": r["name"], "fingerprint": None,
-                                            "policy": None, "measured": r["measured"], "predicted": r["predicted"],
-                                            "predictor_version": "heuristic-1", "features": r["features"],
-                                            "note": "closed loop"})
-            calibrate(home)
-            e = estimate(rows[i]["features"], home, None)
-            predicted[i], intervals[i] = e["predicted"], e["interval"]
+            for i in held:
+                e = estimate(rows[i]["features"], home, None)
+                predicted[i], intervals[i] = e["predicted"], e["interval"]
         finally:
             shutil.rmtree(home, ignore_errors=True)
     return predicted, intervals, None
