@@ -39,6 +39,20 @@ def _item(rule: str, metric, message: str, remediation: str, episodes=None, valu
             "episodes": list(episodes or []), "value": value, "threshold": threshold}
 
 
+def run_rules(cat: Catalog, template: str, params: dict) -> list[dict]:
+    """``sql/<template>.sql`` run with certify_rules.csv registered as the ``certify_rules`` table."""
+    cat.con.register("certify_rules", pa.Table.from_pylist(rules()))
+    try:
+        return run_sql(cat.con, catalog.render(template, metric_columns=scalar_metrics(cat)), params).to_pylist()
+    finally:
+        cat.con.unregister("certify_rules")
+
+
+def findings(cat: Catalog, sources=FLAG_SOURCES) -> list[dict]:
+    """The critical and warning flags certification reads besides its rules, from ``sources``."""
+    return run_sql(cat.con, catalog.render("reports/certify_findings"), {"sources": list(sources)}).to_pylist()
+
+
 def _rule_items(rows: list[dict]) -> tuple[list[dict], list[dict]]:
     failures, warnings = [], []
     for r in rows:
@@ -57,7 +71,7 @@ def _rule_items(rows: list[dict]) -> tuple[list[dict], list[dict]]:
 
 
 def _flag_items(cat: Catalog) -> tuple[list[dict], list[dict]]:
-    rows = run_sql(cat.con, catalog.render("reports/certify_findings"), {"sources": list(FLAG_SOURCES)}).to_pylist()
+    rows = findings(cat)
     remedies = finding_remedies()
     failures, warnings = [], []
     for r in rows:
@@ -101,13 +115,8 @@ def certify(cat: Catalog, reference: dict | None = None, policy: str | None = No
         notes.append("control mode unknown: position thresholds applied (pass --control-mode velocity for "
                      "velocity or end-effector-delta actions)")
         mode = "position"
-    cat.con.register("certify_rules", pa.Table.from_pylist(rules()))
-    try:
-        sql = catalog.render("reports/certify", metric_columns=scalar_metrics(cat))
-        rows = run_sql(cat.con, sql, {"chunk": POLICY_CHUNKS.get(policy, 0), "control_mode": mode,
-                                      "policy": policy or ""}).to_pylist()
-    finally:
-        cat.con.unregister("certify_rules")
+    rows = run_rules(cat, "reports/certify", {"chunk": POLICY_CHUNKS.get(policy, 0), "control_mode": mode,
+                                              "policy": policy or ""})
     failures, warnings = _rule_items(rows)
     flag_failures, flag_warnings = _flag_items(cat)
     failures += flag_failures

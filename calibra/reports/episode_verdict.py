@@ -4,13 +4,11 @@ of that episode, and the live checks of its rate and clock. No second definition
 the metrics are the macros' values in episode_metrics, the thresholds certify_rules.csv's.
 """
 
-import pyarrow as pa
 
-from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.reports.audit import POLICY_CHUNKS
-from calibra.reports.certify import finding_remedies, rules
-from calibra.reports.profile import CONTROL_MODES, scalar_metrics
+from calibra.reports.certify import finding_remedies, findings, run_rules
+from calibra.reports.profile import CONTROL_MODES
 from calibra.reports.query import run_sql
 
 LEROBOT_TOLERANCE_S = 1e-4  # LeRobotDataset's default tolerance_s
@@ -32,19 +30,12 @@ def episode_verdicts(cat: Catalog, episodes: list[int], policy: str | None = Non
         return []
     mode = control_mode or cat.info.get("control_mode")
     mode = mode if mode in CONTROL_MODES else "position"
-    cat.con.register("certify_rules", pa.Table.from_pylist(rules()))
-    try:
-        sql = catalog.render("reports/episode_verdicts", metric_columns=scalar_metrics(cat))
-        checks = run_sql(cat.con, sql, {"episodes": episodes, "chunk": POLICY_CHUNKS.get(policy, 0),
-                                        "control_mode": mode, "policy": policy or "", "fps": cat.info.get("fps") or 0,
-                                        "tolerance_s": tolerance_s}).to_pylist()
-    finally:
-        cat.con.unregister("certify_rules")
+    checks = run_rules(cat, "reports/episode_verdicts", {
+        "episodes": episodes, "chunk": POLICY_CHUNKS.get(policy, 0), "control_mode": mode, "policy": policy or "",
+        "fps": cat.info.get("fps") or 0, "tolerance_s": tolerance_s})
     remedies = finding_remedies()
-    findings = run_sql(cat.con, "SELECT episode_index, metric, severity, message FROM flags WHERE source = 'landing' "
-                                "AND list_contains($episodes, episode_index) AND severity IN ('critical', 'warning')",
-                       {"episodes": episodes}).to_pylist()
-    for f in findings:
+    wanted = set(episodes)
+    for f in (f for f in findings(cat, ("landing",)) if f["episode_index"] in wanted):
         checks.append({"episode_index": f["episode_index"], "check": f["metric"], "metric": f["metric"], "value": None,
                        "outcome": "fail" if f["severity"] == "critical" else "warn", "threshold": None,
                        "remediation": remedies.get(f["metric"], f"Investigate: {f['message']}"),
