@@ -39,7 +39,7 @@ def card(cat: Catalog, reference: dict | None = None, policy: str | None = None,
     """The card as Markdown, with the certification and score it shows."""
     certification = certify_report.certify(cat, reference, policy, control_mode)
     score = score_report.score(cat, reference)
-    prediction = predict_report.predict(cat, policy, reference)
+    prediction = predict_report.predict(cat, policy, reference, score)
     outcome: dict[str, str] = {}
     for rule in certification["rules"]:
         if rule["outcome"] in _RANK and _RANK[rule["outcome"]] > _RANK.get(outcome.get(rule["metric"]), 0):

@@ -65,9 +65,11 @@ def model(home: Path | None, policy: str | None) -> dict:
             "why": why, "interval_half_width": fitted.get("interval_half_width", HALF_WIDTH)}
 
 
-def features(cat: Catalog, policy: str | None, reference: dict | None = None) -> tuple[dict, dict]:
-    """feature -> badness in [0, 1] (None where unmeasured), and feature -> the dataset's value."""
-    scored = score_report.score(cat, reference)
+def features(cat: Catalog, policy: str | None, reference: dict | None = None,
+             scored: dict | None = None) -> tuple[dict, dict]:
+    """feature -> badness in [0, 1] (None where unmeasured), and feature -> the dataset's value.
+    ``scored``: the dataset's score against the same reference, where the caller has it already."""
+    scored = scored or score_report.score(cat, reference)
     bad, value = {}, {}
     for dim in scored["dimensions"].values():
         for m in dim["metrics"]:
@@ -143,10 +145,12 @@ def estimate(bad: dict, home: Path | None, policy: str | None, reference: str | 
             "used": blended["used"], "alpha": blended["alpha"]}
 
 
-def predict(cat: Catalog, policy: str | None = None, reference: dict | None = None) -> dict:
-    """The prediction for an open dataset as plain data (what ``calibra predict --json`` prints)."""
+def predict(cat: Catalog, policy: str | None = None, reference: dict | None = None,
+            scored: dict | None = None) -> dict:
+    """The prediction for an open dataset as plain data (what ``calibra predict --json`` prints);
+    ``scored``: its score against ``reference``, where the caller computed it already."""
     check_policy(policy)
-    bad, value = features(cat, policy, reference)
+    bad, value = features(cat, policy, reference, scored)
     e = estimate(bad, cat.folder.parents[1], policy, reference["name"] if reference else None)
     m, base = e["model"], e["heuristic"]
     penalties = []
