@@ -4,7 +4,9 @@
 -- M = (x - median) / (1.253314 MeanAD). Metrics defined on fewer than 5 episodes get no score.
 -- `worse_z` is M signed so that positive is the worse direction (|M| where neither is better).
 -- The outliers view, the HTML report's strip and every other reader take M from here.
-CREATE OR REPLACE VIEW episode_scores AS
+-- A table, not a view: computed once when the catalog is built (every input is fixed until the
+-- next build), it is read by outliers, flags and every report; as a view it cost 30 ms a query.
+CREATE OR REPLACE TABLE episode_scores AS
 WITH long AS (
     UNPIVOT (SELECT episode_index, COLUMNS(* EXCLUDE (episode_index))::DOUBLE FROM episode_metrics)
     ON COLUMNS(* EXCLUDE (episode_index)) INTO NAME metric VALUE value

@@ -3,7 +3,9 @@
 -- against the data, the dataset clock (timing view), near-duplicate episode pairs, and episodes
 -- that stand out in a metric in the direction the metric calls worse (an outlier in the better
 -- direction is not a flag).
-CREATE OR REPLACE VIEW flags AS
+-- A table, not a view, for the same reason as episode_scores: fixed until the next catalog build,
+-- and 50 ms a query as a view.
+CREATE OR REPLACE TABLE flags AS
 SELECT 'landing' AS source, scope, episode_index, "check" AS metric, NULL::DOUBLE AS value,
        NULL::DOUBLE AS threshold, severity, message
 FROM findings

@@ -66,19 +66,39 @@ def file_key(path: Path) -> str:
 
 
 def tree_fingerprint(root: Path, folders: tuple[str, ...]) -> str:
-    """Fingerprint of every file under ``root/<folder>``: relative paths, sizes, mtimes."""
+    """Fingerprint of every file under ``root/<folder>``: relative paths, sizes, mtimes.
+
+    Walks with os.scandir, whose entries carry their own stat on most systems: on a folder of
+    2,000 episode files this is the warm audit's largest cost after the imports."""
     h = hashlib.sha256()
+
+    def walk(path: str, relative: str) -> None:
+        try:
+            with os.scandir(path) as it:
+                entries = sorted(it, key=lambda e: e.name)
+        except OSError:
+            return
+        folders_here = []
+        for entry in entries:
+            try:
+                is_folder = entry.is_dir()
+            except OSError:
+                is_folder = False
+            if is_folder:
+                folders_here.append(entry)
+                continue
+            try:
+                st = entry.stat()  # follows a link, as Path.stat does
+            except OSError:
+                continue
+            h.update(f"{relative}{entry.name}|{st.st_size}|{st.st_mtime_ns}\n".encode())
+        for entry in folders_here:
+            if not entry.is_symlink():  # as os.walk: a linked folder is listed, not entered
+                walk(entry.path, f"{relative}{entry.name}{os.sep}")
+
     for folder in folders:
         base = root / folder
-        if not base.exists():
-            continue
-        for dirpath, dirnames, filenames in os.walk(base):
-            dirnames.sort()
-            for name in sorted(filenames):
-                p = Path(dirpath) / name
-                try:
-                    st = p.stat()
-                except OSError:
-                    continue
-                h.update(f"{p.relative_to(root)}|{st.st_size}|{st.st_mtime_ns}\n".encode())
+        if base.is_dir():
+            inside = str(Path(folder))
+            walk(str(base), "" if inside == "." else inside + os.sep)
     return h.hexdigest()

@@ -76,9 +76,9 @@ def resolve(source: str, format: str | None = None) -> Resolved:
         if not adapter.detect(path):
             raise BadInput(source, f"is not a {format} source")
         return Resolved(source, str(resolved), resolved, adapter)
-    found = [a for a in ADAPTERS if a.detect(path)]
-    if found and found[0] is lerobot:
-        found = found[:1]  # a LeRobot folder's meta/info.json says what it is, whatever else lies in it
+    if lerobot.detect(path):  # a LeRobot folder's meta/info.json says what it is, whatever else lies in it
+        return Resolved(source, str(resolved), resolved, lerobot)
+    found = [a for a in ADAPTERS if a is not lerobot and a.detect(path)]
     if len(found) > 1:
         raise BadInput(source, f"holds files of several formats ({', '.join(a.NAME for a in found)}): "
                                "choose one with --format")

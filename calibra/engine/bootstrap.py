@@ -7,6 +7,7 @@ import numpy as np
 N_RESAMPLES = 1000
 LEVEL = 0.95
 SEED = 0
+RESAMPLED_VALUES = 250_000  # resampled values in memory at once (2 MB)
 
 
 def mean_interval(values: np.ndarray, n_resamples: int = N_RESAMPLES, level: float = LEVEL,
@@ -19,8 +20,10 @@ def mean_interval(values: np.ndarray, n_resamples: int = N_RESAMPLES, level: flo
     if values.size == 1:
         return mean, mean, mean
     means = np.empty(n_resamples)
+    rows = max(1, RESAMPLED_VALUES // values.size)
     for start, stop, idx in _resamples(values.size, n_resamples, seed):
-        means[start:stop] = values[idx].mean(axis=1)
+        for first in range(0, stop - start, rows):  # each row's mean alone: the same at any block size
+            means[start + first: start + first + rows] = values[idx[first: first + rows]].mean(axis=1)
     alpha = (1.0 - level) / 2.0
     low, high = np.quantile(means, [alpha, 1.0 - alpha])
     return mean, float(low), float(high)

@@ -30,7 +30,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from calibra.engine import bootstrap, catalog, kernels
+from calibra.engine import bootstrap, catalog, kernels, memory
 from calibra.engine import workspace as ws
 from calibra.engine.macros import PYTHON_VIEW, Macro
 from calibra.errors import CalibraError
@@ -46,8 +46,9 @@ CLOCK_VIEW = "step_intervals"  # SQL macros over it run per chunk of the frames 
 CACHE_BYTES = 64 * 2**20  # beyond, reading the frames again costs less than holding them
 # Threads computing Python metrics, one per core (at most four: beyond, DuckDB's reading is the limit).
 WORKERS = max(1, min(4, os.cpu_count() or 1))
-# Frames per query of the SQL macros over the clock: few queries, and a few MB of clock each.
-CLOCK_FRAMES = 262144
+# Frames per query of the SQL macros over the clock: few queries, and a few MB of clock each
+# (262144 held 35 MB more at the pass's peak than 65536, for no measurable time).
+CLOCK_FRAMES = 65536
 
 
 @dataclass
@@ -230,6 +231,7 @@ class PythonPass:
             if new is not None:
                 return new
         ids, columns = self.run(episodes, everyone, dirty_only, dirty, constants, with_moments, chunks=chunks)
+        memory.release()  # the chunks' and the metrics' temporaries
         return _python_frame(ids, columns, frame_metrics, moments=with_moments)
 
     def compute(self, chunk, everyone, dirty_only, dirty, constants, with_moments) -> dict[str, kernels.Column]:
@@ -458,6 +460,7 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
         ws.write_parquet(path, table.sort("episode_index").to_arrow(), {STATE_KEY: {
             "keys": {m.name: m.key for m in macros.values()}, "context": context, "constants": ranges_key,
             "ranges": {f"{r}_{e}": dataset[f"{r}_{e}"] for r in kernels.ROLES for e in ("low", "high")}}})
+        memory.release()  # the Parquet writer's buffers
     return table, dataset, changed
 
 

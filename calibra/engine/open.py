@@ -5,7 +5,7 @@ from pathlib import Path
 
 import duckdb
 
-from calibra.engine import catalog, landing, macros, pairs
+from calibra.engine import catalog, landing, macros, memory, pairs
 from calibra.engine import workspace as ws
 from calibra.engine.materialise import Materialisation, materialise
 
@@ -66,8 +66,10 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     try:
         catalog.define_landing(con, folder, info, registry)
         report, constants = materialise(con, folder, registry, info, on_step, engine)
+        memory.release()
         catalog.define_constants(con, folder, info, constants)
         pairs.write_pairs(folder)
+        memory.release()  # the distance blocks and the Parquet reader's buffers
         catalog.define_metric_views(con, folder, info, registry)
         catalog.publish(con, tmp, folder)
     except BaseException:  # an error or Ctrl-C: the temporary database and its side files go

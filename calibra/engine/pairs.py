@@ -9,7 +9,7 @@ import pyarrow.parquet as pq
 
 from calibra.engine import kernels
 from calibra.engine import workspace as ws
-from calibra.metrics.neighbours import near_duplicate_pairs, nearest_neighbour_distances
+from calibra.metrics.neighbours import pairs_and_nearest
 
 # Two episodes whose signatures differ by less than this RMS, in units of each element's standard
 # deviation over the dataset, are near-duplicates: a replayed or copied demonstration, not a new one.
@@ -36,14 +36,13 @@ def write_pairs(folder: Path) -> None:
     ids = features["episode_index"].to_numpy()
     matrix = _matrix(features[FEATURE].combine_chunks()) if has_feature else np.empty((len(ids), 0))
     width = matrix.shape[1]
-    pairs = near_duplicate_pairs(matrix, NEAR_DUPLICATE_RMS) if width else []
+    pairs, nearest = pairs_and_nearest(matrix, NEAR_DUPLICATE_RMS) if width else ([], np.full(len(ids), np.nan))
     ws.write_parquet(folder / ws.NEAR_DUPLICATES_PARQUET, pa.table({
         "episode_a": pa.array([int(ids[i]) for i, _, _ in pairs], pa.int64()),
         "episode_b": pa.array([int(ids[j]) for _, j, _ in pairs], pa.int64()),
         "distance": pa.array([d for _, _, d in pairs], pa.float64()),
         "threshold": pa.array([NEAR_DUPLICATE_RMS] * len(pairs), pa.float64()),
     }))
-    nearest = nearest_neighbour_distances(matrix) if width else np.full(len(ids), np.nan)
     ws.write_parquet(folder / ws.EPISODE_NEIGHBOURS_PARQUET, pa.table({
         "episode_index": pa.array(ids.tolist(), pa.int64()),
         "nearest_distance": pa.array([None if not np.isfinite(d) else float(d) for d in nearest], pa.float64()),

@@ -109,9 +109,12 @@ def write_parquet(path: Path, table: pa.Table, metadata: dict | None = None) -> 
         existing = table.schema.metadata or {}
         table = table.replace_schema_metadata({**existing, **{k.encode(): json.dumps(v).encode()
                                                               for k, v in metadata.items()}})
+    # No dictionary for list columns (vectors of floats): it never pays there, and building it took
+    # 40 MB for the per-episode table of 2,000 episodes, and the file came out 8% larger.
+    dictionary = [f.name for f in table.schema if not (pa.types.is_list(f.type) or pa.types.is_large_list(f.type))]
     tmp = _temp_beside(path)
     try:
-        pq.write_table(table, tmp)
+        pq.write_table(table, tmp, use_dictionary=dictionary)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -16,17 +16,30 @@ def standardise_signatures(signatures, points: int = SIGNATURE_POINTS) -> np.nda
     finite = np.all(np.isfinite(z), axis=1)
     if finite.sum() == 0:
         return z
-    mean = cube[finite].mean(axis=(0, 1))
-    std = cube[finite].std(axis=(0, 1))
-    return ((cube - mean) / np.where(std > 0, std, 1.0)).reshape(n, width)
+    usable = cube if finite.all() else cube[finite]  # no copy in the usual case
+    mean = usable.mean(axis=(0, 1))
+    std = usable.std(axis=(0, 1))
+    out = cube - mean
+    out /= np.where(std > 0, std, 1.0)
+    return out.reshape(n, width)
 
 
 BRUTE_FORCE_MAX = 20000
-BLOCK_VALUES = 4_000_000  # distances per block (32 MB): the blocks' memory does not grow with the episodes
+# Distances per block (8 MB, two blocks alive at once): the memory does not grow with the
+# episodes; 32 MB blocks set the audit's peak memory.
+BLOCK_VALUES = 1_000_000
 
 
 def _block_rows(n: int) -> int:
     return max(1, BLOCK_VALUES // max(n, 1))
+
+
+def _squared_distances(x: np.ndarray, squared: np.ndarray, start: int, rows: int) -> np.ndarray:
+    """|x_i - x_j|^2 for rows i of the block from ``start`` and every row j, by the expansion
+    |x_i|^2 + |x_j|^2 - 2 x_i.x_j, subtracting in place (one block of temporaries, not three)."""
+    block = squared[start: start + rows, None] + squared[None, :]
+    block -= 2 * x[start: start + rows] @ x.T
+    return block
 
 
 def _pairs_within(x: np.ndarray, radius: float) -> list[tuple[int, int]]:
@@ -37,8 +50,7 @@ def _pairs_within(x: np.ndarray, radius: float) -> list[tuple[int, int]]:
     out = []
     rows_per_block = _block_rows(x.shape[0])
     for start in range(0, x.shape[0], rows_per_block):
-        block = squared[start: start + rows_per_block, None] + squared[None, :] \
-            - 2 * x[start: start + rows_per_block] @ x.T
+        block = _squared_distances(x, squared, start, rows_per_block)
         rows, cols = np.nonzero(block <= limit)
         rows = rows + start
         keep = cols > rows
@@ -49,7 +61,8 @@ def _pairs_within(x: np.ndarray, radius: float) -> list[tuple[int, int]]:
 def _rms_space(signatures, points):
     z = standardise_signatures(signatures, points)
     keep = np.flatnonzero(np.all(np.isfinite(z), axis=1))
-    return z[keep], keep, np.sqrt(max(z.shape[1], 1))  # RMS distance = Euclidean / sqrt(columns)
+    kept = z if keep.size == z.shape[0] else z[keep]  # no copy in the usual case
+    return kept, keep, np.sqrt(max(z.shape[1], 1))  # RMS distance = Euclidean / sqrt(columns)
 
 
 def near_duplicate_pairs(signatures: np.ndarray, threshold: float,
@@ -61,7 +74,26 @@ def near_duplicate_pairs(signatures: np.ndarray, threshold: float,
     distances never exceed true ones, so no pair is missed), found by blocked distance matrices up
     to BRUTE_FORCE_MAX episodes and by a k-d tree beyond; each is then checked on the full vectors.
     """
-    z, index, scale = _rms_space(signatures, points)
+    return _near_duplicates(_rms_space(signatures, points), threshold)
+
+
+def nearest_neighbour_distances(signatures: np.ndarray, points: int = SIGNATURE_POINTS) -> np.ndarray:
+    """Each episode's RMS distance to its nearest other episode, in standardised signature space.
+
+    Exact (blocked distance matrices) up to BRUTE_FORCE_MAX episodes; beyond, a k-d tree on the 16
+    leading principal components gives the neighbour, whose full distance is then reported.
+    """
+    return _nearest(_rms_space(signatures, points), np.shape(signatures)[0])
+
+
+def pairs_and_nearest(signatures: np.ndarray, threshold: float, points: int = SIGNATURE_POINTS):
+    """near_duplicate_pairs and nearest_neighbour_distances, standardising the signatures once."""
+    space = _rms_space(signatures, points)
+    return _near_duplicates(space, threshold), _nearest(space, np.shape(signatures)[0])
+
+
+def _near_duplicates(space, threshold: float) -> list[tuple[int, int, float]]:
+    z, index, scale = space
     if z.shape[0] < 2:
         return []
     k = min(16, z.shape[0], z.shape[1])
@@ -82,14 +114,9 @@ def near_duplicate_pairs(signatures: np.ndarray, threshold: float,
     return pairs
 
 
-def nearest_neighbour_distances(signatures: np.ndarray, points: int = SIGNATURE_POINTS) -> np.ndarray:
-    """Each episode's RMS distance to its nearest other episode, in standardised signature space.
-
-    Exact (blocked distance matrices) up to BRUTE_FORCE_MAX episodes; beyond, a k-d tree on the 16
-    leading principal components gives the neighbour, whose full distance is then reported.
-    """
-    out = np.full(np.shape(signatures)[0], np.nan)
-    z, index, scale = _rms_space(signatures, points)
+def _nearest(space, n: int) -> np.ndarray:
+    out = np.full(n, np.nan)
+    z, index, scale = space
     if z.shape[0] < 2:
         return out
     if z.shape[0] <= BRUTE_FORCE_MAX:
@@ -97,7 +124,7 @@ def nearest_neighbour_distances(signatures: np.ndarray, points: int = SIGNATURE_
         nearest = np.empty(z.shape[0])
         step = _block_rows(z.shape[0])
         for start in range(0, z.shape[0], step):
-            block = squared[start: start + step, None] + squared[None, :] - 2 * z[start: start + step] @ z.T
+            block = _squared_distances(z, squared, start, step)
             block[np.arange(block.shape[0]), np.arange(start, start + block.shape[0])] = np.inf
             nearest[start: start + step] = np.sqrt(np.maximum(block.min(axis=1), 0))
     else:

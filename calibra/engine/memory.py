@@ -1,0 +1,24 @@
+"""Hand memory the engine has freed back to the operating system between its steps.
+
+Arrow's allocator (mimalloc) and glibc's keep freed pages for reuse; after the frames pass and
+after writing the per-episode table they held about 100 MB that no later step reuses (measured on
+the 1M-frame benchmark), which set the audit's peak. Both calls cost well under a millisecond.
+"""
+
+import ctypes
+import ctypes.util
+
+import pyarrow as pa
+
+_libc_name = ctypes.util.find_library("c")
+try:
+    _malloc_trim = ctypes.CDLL(_libc_name).malloc_trim if _libc_name else None
+except (OSError, AttributeError):  # not glibc (macOS, musl): nothing to trim
+    _malloc_trim = None
+
+
+def release() -> None:
+    """Return the free pages of Arrow's memory pool and of the C heap."""
+    pa.default_memory_pool().release_unused()
+    if _malloc_trim is not None:
+        _malloc_trim(0)
