@@ -257,15 +257,21 @@ class Column:
             valid = np.concatenate([p.valid & (np.isfinite(p.values.reshape(-1)) | (not p.strict))
                                     for p in parts]) if parts else np.empty(0, dtype=bool)
             return pa.array(values, pa.float64(), mask=~valid)
+        blocks = [p.values.reshape(len(p.valid), -1) for p in parts]
+        masks = [p.valid & np.all(np.isfinite(rows), axis=1) if p.strict else p.valid
+                 for p, rows in zip(parts, blocks, strict=True)]
+        if not blocks:
+            return pa.array([], pa.list_(pa.float64()))
+        if len({rows.shape[1] for rows in blocks}) == 1:  # the usual case: one copy of the values, not three
+            rows, valid = (blocks[0], masks[0]) if len(blocks) == 1 else (np.concatenate(blocks), np.concatenate(masks))
+            offsets = pa.array(np.arange(len(valid) + 1, dtype=np.int32) * rows.shape[1])
+            return pa.ListArray.from_arrays(offsets, pa.array(rows.reshape(-1), pa.float64()), mask=pa.array(~valid))
         arrays = []
-        for p in parts:
-            rows = p.values.reshape(len(p.valid), -1)
-            valid = p.valid & np.all(np.isfinite(rows), axis=1) if p.strict else p.valid
-            width = rows.shape[1]
-            offsets = pa.array(np.arange(len(valid) + 1, dtype=np.int32) * width)
+        for rows, valid in zip(blocks, masks, strict=True):
+            offsets = pa.array(np.arange(len(valid) + 1, dtype=np.int32) * rows.shape[1])
             arrays.append(pa.ListArray.from_arrays(offsets, pa.array(rows.reshape(-1), pa.float64()),
                                                    mask=pa.array(~valid)))
-        return pa.concat_arrays(arrays) if arrays else pa.array([], pa.list_(pa.float64()))
+        return pa.concat_arrays(arrays)
 
 
 def moments(chunk: Chunk, cache: dict | None = None) -> dict[str, Column]:

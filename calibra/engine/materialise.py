@@ -107,7 +107,8 @@ def options_of(info: dict) -> Options:
 def _python_frame(ids: list[int], columns: dict[str, list], metrics: list[Macro],
                   moments: bool = False) -> pl.DataFrame:
     """Per-episode results (each a list of kernels.Column, chunk by chunk) as a table with a
-    column for every metric (and the moments)."""
+    column for every metric (and the moments). Takes the parts out of ``columns`` as it goes, so
+    only one column is held twice at a time."""
     import polars as pl
 
     vector = {m.name: m.table == "episode_features" for m in metrics}
@@ -115,10 +116,51 @@ def _python_frame(ids: list[int], columns: dict[str, list], metrics: list[Macro]
         vector.update({name: True for name in kernels.MOMENT_COLUMNS})
     arrays = {"episode_index": pa.array(ids, pa.int64())}
     for name, is_vector in vector.items():
-        parts = columns.get(name) or [kernels.Column(np.full((len(ids), 0) if is_vector else len(ids), np.nan),
+        parts = columns.pop(name, None) or [kernels.Column(np.full((len(ids), 0) if is_vector else len(ids), np.nan),
                                                      np.zeros(len(ids), dtype=bool))]
         arrays[name] = kernels.Column.to_arrow(parts, is_vector)
     return pl.from_arrow(pa.table(arrays))
+
+
+class _Gathered:
+    """One metric's values over a pass, copied chunk by chunk into arrays sized for the pass's
+    episodes (grown by doubling where more come): each chunk's own small arrays are then freed at
+    once instead of pinning the heap between the metrics' temporaries, which at 10 M frames left
+    about 200 MB of fragments."""
+
+    def __init__(self, capacity: int):
+        self.capacity = capacity
+        self.done: list[kernels.Column] = []  # full blocks, and blocks of another width
+        self.values: np.ndarray | None = None
+        self.valid = np.zeros(0, dtype=bool)
+        self.strict, self.size = True, 0
+
+    def add(self, column: kernels.Column) -> None:
+        n = len(column.valid)
+        values = column.values.reshape(n, *column.values.shape[1:])
+        if self.values is not None and (values.shape[1:] != self.values.shape[1:] or column.strict != self.strict):
+            self._close()
+        if self.values is None:
+            self.values = np.empty((max(self.capacity, n), *values.shape[1:]), dtype=np.float64)
+            self.valid = np.empty(len(self.values), dtype=bool)
+            self.strict, self.size = column.strict, 0
+        if self.size + n > len(self.values):  # more episodes than expected
+            grown = max(2 * len(self.values), self.size + n)
+            self.values = np.concatenate([self.values[:self.size], np.empty((grown - self.size, *values.shape[1:]))])
+            self.valid = np.concatenate([self.valid[:self.size], np.empty(grown - self.size, dtype=bool)])
+        self.values[self.size:self.size + n] = values
+        self.valid[self.size:self.size + n] = column.valid
+        self.size += n
+
+    def _close(self) -> None:
+        self.done.append(kernels.Column(self.values[:self.size], self.valid[:self.size], self.strict))
+        self.capacity = max(1, self.capacity - self.size)
+        self.values = None
+
+    def parts(self) -> list[kernels.Column]:
+        if self.values is not None:
+            self._close()
+        return self.done
 
 
 class PythonPass:
@@ -168,7 +210,15 @@ class PythonPass:
         2-core benchmark machine) but never costs; at most two chunks per thread are in flight,
         which bounds the memory.
         """
-        ids, columns = [], {}
+        ids, gathered = [], {}
+        # Episodes the pass will give (a hint: more are taken, and arrays are only touched as filled).
+        expected = len(episodes) if episodes is not None else int((self.info or {}).get("n_episodes") or 1024)
+
+        def keep(name: str, column: kernels.Column) -> None:
+            if name not in gathered:
+                gathered[name] = _Gathered(max(expected, 1))
+            gathered[name].add(column)
+
         in_flight: deque = deque()
         sql_everyone = [m for m in everyone if m.kernel is None]
         sql_dirty = [m for m in dirty_only if m.kernel is None]
@@ -182,7 +232,7 @@ class PythonPass:
             future, chunk = future_and_chunk
             ids.extend(chunk.ids.tolist())
             for name, column in future.result().items():
-                columns.setdefault(name, []).append(column)
+                keep(name, column)
 
         def run_clocks():
             # The SQL macros over the clock, a few chunks to a query, on this thread: DuckDB's
@@ -196,8 +246,7 @@ class PythonPass:
                 only = np.isin(group.ids, list(dirty))
                 for metric in sql_everyone + sql_dirty:
                     column = found[metric.name]
-                    columns.setdefault(metric.name, []).append(column if metric in sql_everyone
-                                                               else column.masked(only))
+                    keep(metric.name, column if metric in sql_everyone else column.masked(only))
             clocks.clear()
 
         with ThreadPoolExecutor(max_workers=WORKERS) as pool:
@@ -207,7 +256,8 @@ class PythonPass:
                         future.cancel()
                     in_flight.clear()
                     clocks.clear()
-                    ids, columns = [], {}
+                    ids.clear()
+                    gathered.clear()
                     continue
                 in_flight.append((pool.submit(self.compute, chunk, everyone, dirty_only, dirty, constants,
                                               with_moments), chunk))
@@ -219,7 +269,7 @@ class PythonPass:
             run_clocks()
             while in_flight:
                 collect(in_flight.popleft())
-        return ids, columns
+        return ids, {name: values.parts() for name, values in gathered.items()}
 
     def frame(self, episodes: list[int] | None, everyone: list[Macro], dirty_only: list[Macro], dirty: set[int],
               constants: Constants, with_moments: bool, frame_metrics: list[Macro], chunks=None) -> pl.DataFrame:
@@ -252,14 +302,13 @@ def constants_from_moments(table: pl.DataFrame) -> dict:
     episode's moments (Chan et al.: exact, and independent of the order of the episodes)."""
     out = {}
     for role in kernels.ROLES:
-        cols = {m: table[kernels.moment_column(role, m)].to_list() for m in kernels.MOMENTS}
-        rows = [i for i, c in enumerate(cols["count"]) if c is not None]
-        width = max((len(cols["count"][i]) for i in rows), default=0)
-        rows = [i for i in rows if len(cols["count"][i]) == width]
-        if not rows or width == 0:
+        cols = {m: _moment_rows(table[kernels.moment_column(role, m)]) for m in kernels.MOMENTS}
+        width = cols["count"][1]
+        rows = cols["count"][0]  # episodes whose moments are there, at the role's widest width
+        if width == 0 or not rows.any():
             out.update({f"{role}_{k}": None for k in ("low", "high", "mean", "std")})
             continue
-        count, low, high, mean, m2 = (np.array([cols[m][i] for i in rows], dtype=np.float64) for m in kernels.MOMENTS)
+        count, low, high, mean, m2 = (cols[m][2][rows] for m in kernels.MOMENTS)
         total = count.sum(axis=0)
         with np.errstate(invalid="ignore", divide="ignore"):
             weighted = np.where(count > 0, mean, 0.0)
@@ -274,8 +323,22 @@ def constants_from_moments(table: pl.DataFrame) -> dict:
     return out
 
 
+def _moment_rows(column: pl.Series) -> tuple[np.ndarray, int, np.ndarray]:
+    """A moment column as (episodes holding it at the column's widest width, that width,
+    (episodes, width) float64 values): numpy from the Arrow buffers, not Python lists."""
+    arrow = column.to_arrow()
+    arrow = arrow.combine_chunks() if isinstance(arrow, pa.ChunkedArray) else arrow
+    valid = arrow.is_valid().to_numpy(zero_copy_only=False) if len(arrow) else np.zeros(0, dtype=bool)
+    widths = np.diff(arrow.offsets.to_numpy()) if len(arrow) else np.zeros(0, dtype=np.int64)
+    width = int(widths[valid].max(initial=0))
+    if width == 0:
+        return np.zeros(len(arrow), dtype=bool), 0, np.empty((len(arrow), 0))
+    values, good, _ = kernels.list_rows(arrow, width)
+    return valid & good, width, values.astype(np.float64, copy=False)
+
+
 def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, Macro], info: dict,
-                on_step=None, engine=None) -> tuple[Materialisation, dict]:
+                on_step=None, engine=None) -> tuple[Materialisation, dict, pl.DataFrame]:
     """Bring ``episode_metrics.parquet`` up to date, then ``dataset_metrics.parquet``. The file
     holds every macro's column, scalars and vector features alike; the episode_metrics and
     episode_features views show the two kinds apart.
@@ -290,7 +353,8 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
             None runs them here.
 
     Returns:
-        What was computed and reused, and the dataset constants (ranges, means, stds, options).
+        What was computed and reused, the dataset constants (ranges, means, stds, options), and
+        the per-episode table as written.
     """
     import polars as pl  # imported on use: the warm path never materialises
 
@@ -307,7 +371,7 @@ def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, 
                                                     engine)
     if changed or not (folder / ws.DATASET_METRICS_PARQUET).exists():
         write_dataset_metrics(folder, result, {n: m for n, m in macros.items() if m.table == "episode_metrics"})
-    return report, constants
+    return report, constants, result
 
 
 def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.DataFrame, context: str,
@@ -425,10 +489,9 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
         runner.kept = None
         merge(None, [], [m.name for m in fresh] + kernels.MOMENT_COLUMNS)
 
-    table = current
-    for name in kernels.MOMENT_COLUMNS:
-        table = table.join(parts[name], on="episode_index", how="left")
-    dataset = {**constants_from_moments(table), "fps": options.fps,
+    current = current.sort("episode_index")
+    moments = pl.DataFrame([_aligned(current["episode_index"], parts[name], name) for name in kernels.MOMENT_COLUMNS])
+    dataset = {**constants_from_moments(moments), "fps": options.fps,
                "gripper_dims": [d + 1 for d in options.gripper_dims], "jerk_sigma": options.jerk_sigma}
     ranges_key = _key([dataset[k] for k in ("fps", "gripper_dims", "jerk_sigma", "action_low", "action_high",
                                             "state_low", "state_high")])
@@ -453,15 +516,29 @@ def _materialise_table(con, path: Path, macros: dict[str, Macro], current: pl.Da
         merge(None, [], [m.name for m in fresh_rel])
     runner.kept = None
 
-    for m in macros.values():
-        table = table.join(parts[m.name], on="episode_index", how="left")
+    table = pl.concat([current, moments, pl.DataFrame([_aligned(current["episode_index"], parts[m.name], m.name)
+                                                       for m in macros.values()])], how="horizontal")
+    del moments
     changed = bool(report.recomputed_columns or dirty or dropped or previous is None)
     if changed:
-        ws.write_parquet(path, table.sort("episode_index").to_arrow(), {STATE_KEY: {
+        ws.write_parquet(path, table.to_arrow(), {STATE_KEY: {  # in episode order, as ``current``
             "keys": {m.name: m.key for m in macros.values()}, "context": context, "constants": ranges_key,
             "ranges": {f"{r}_{e}": dataset[f"{r}_{e}"] for r in kernels.ROLES for e in ("low", "high")}}})
         memory.release()  # the Parquet writer's buffers
     return table, dataset, changed
+
+
+def _aligned(ids: pl.Series, part: pl.DataFrame, name: str) -> pl.Series:
+    """Column ``name`` of ``part`` (episode_index, name) in the order of ``ids``, NULL where absent.
+    Usually ``part`` holds every episode, sorted: then its column as it is, without a join (each
+    join of the per-episode table copied its list columns, 1 GB at 20,000 episodes)."""
+    import polars as pl
+
+    if not part["episode_index"].is_sorted():
+        part = part.sort("episode_index")  # a copy of the column: only where needed
+    if part.height == ids.len() and (part["episode_index"] == ids).all():
+        return part[name]
+    return pl.DataFrame({"episode_index": ids}).join(part, on="episode_index", how="left")[name]
 
 
 def _constants(ranges: dict) -> Constants:
@@ -498,10 +575,12 @@ def write_dataset_metrics(folder: Path, metrics: pl.DataFrame, macros: dict[str,
     import polars as pl
 
     rows = {"metric": [], "mean": [], "ci_low": [], "ci_high": [], "n_episodes": [], "version": []}
+    columns = []
     for m in macros.values():
         values = metrics[m.name].cast(pl.Float64).to_numpy() if m.name in metrics.columns else np.array([])
-        values = values[np.isfinite(values)]
-        mean, low, high = bootstrap.mean_interval(values)
+        columns.append(values[np.isfinite(values)])
+    intervals = bootstrap.mean_intervals(columns)
+    for m, values, (mean, low, high) in zip(macros.values(), columns, intervals, strict=True):
         for k, v in zip(rows, (m.name, mean, low, high, int(values.size), m.version), strict=True):
             rows[k].append(v)
     table = pa.table({

@@ -65,10 +65,11 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
     con, tmp = catalog.build_temporary(folder)
     try:
         catalog.define_landing(con, folder, info, registry)
-        report, constants = materialise(con, folder, registry, info, on_step, engine)
+        report, constants, metrics = materialise(con, folder, registry, info, on_step, engine)
         memory.release()
         catalog.define_constants(con, folder, info, constants)
-        pairs.write_pairs(folder)
+        pairs.write_pairs(folder, metrics)
+        del metrics
         memory.release()  # the distance blocks and the Parquet reader's buffers
         catalog.define_metric_views(con, folder, info, registry)
         catalog.publish(con, tmp, folder)

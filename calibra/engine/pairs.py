@@ -1,20 +1,29 @@
 """Metrics between episodes, which no per-episode macro can compute: near-duplicate pairs and each
 episode's nearest neighbour, in the standardised space of the ``action_signature`` feature."""
 
+from __future__ import annotations
+
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from calibra.engine import kernels
 from calibra.engine import workspace as ws
 from calibra.metrics.neighbours import pairs_and_nearest
 
+if TYPE_CHECKING:
+    import polars as pl
+
 # Two episodes whose signatures differ by less than this RMS, in units of each element's standard
 # deviation over the dataset, are near-duplicates: a replayed or copied demonstration, not a new one.
 NEAR_DUPLICATE_RMS = 0.05
 FEATURE = "action_signature"
+
+
+def _one_array(column) -> pa.Array:
+    return column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
 
 
 def _matrix(column: pa.Array) -> np.ndarray:
@@ -28,13 +37,13 @@ def _matrix(column: pa.Array) -> np.ndarray:
     return np.full((len(column), width), np.nan) if x is None else x.astype(np.float64, copy=False)
 
 
-def write_pairs(folder: Path) -> None:
-    """Write near_duplicates.parquet and episode_neighbours.parquet from the signature feature."""
-    path = folder / ws.EPISODE_METRICS_PARQUET
-    has_feature = FEATURE in pq.read_schema(path).names  # absent when its macro is not loaded
-    features = pq.read_table(path, columns=["episode_index", FEATURE] if has_feature else ["episode_index"])
-    ids = features["episode_index"].to_numpy()
-    matrix = _matrix(features[FEATURE].combine_chunks()) if has_feature else np.empty((len(ids), 0))
+def write_pairs(folder: Path, metrics: pl.DataFrame) -> None:
+    """Write near_duplicates.parquet and episode_neighbours.parquet from the signature feature of
+    ``metrics``, the per-episode table the materialiser just wrote (reading it back from Parquet
+    held five times the column's size: 350 MB at 20,000 episodes)."""
+    ids = metrics["episode_index"].to_numpy()
+    has_feature = FEATURE in metrics.columns  # absent when its macro is not loaded
+    matrix = _matrix(_one_array(metrics[FEATURE].to_arrow())) if has_feature else np.empty((len(ids), 0))
     width = matrix.shape[1]
     pairs, nearest = pairs_and_nearest(matrix, NEAR_DUPLICATE_RMS) if width else ([], np.full(len(ids), np.nan))
     ws.write_parquet(folder / ws.NEAR_DUPLICATES_PARQUET, pa.table({

@@ -92,13 +92,22 @@ def pairs_and_nearest(signatures: np.ndarray, threshold: float, points: int = SI
     return _near_duplicates(space, threshold), _nearest(space, np.shape(signatures)[0])
 
 
+def _leading_axes(z: np.ndarray, k: int) -> np.ndarray:
+    """The ``k`` principal axes of the rows of ``z``, (k, width), from the eigenvectors of their
+    covariance (width x width): an SVD of the centred rows held three copies of them (650 MB at
+    20,000 episodes). Any orthonormal axes keep projected distances within the true ones, which is
+    all the candidate search needs."""
+    mean = z.mean(axis=0)
+    covariance = z.T @ z / z.shape[0] - np.outer(mean, mean)
+    _, vectors = np.linalg.eigh(covariance)
+    return vectors[:, ::-1][:, :k].T
+
+
 def _near_duplicates(space, threshold: float) -> list[tuple[int, int, float]]:
     z, index, scale = space
     if z.shape[0] < 2:
         return []
-    k = min(16, z.shape[0], z.shape[1])
-    _, _, vt = np.linalg.svd(z - z.mean(axis=0), full_matrices=False)
-    projected = z @ vt[:k].T
+    projected = z @ _leading_axes(z, min(16, z.shape[0], z.shape[1])).T
     radius = threshold * scale
     if z.shape[0] <= BRUTE_FORCE_MAX:
         candidates = _pairs_within(projected, radius)
@@ -130,8 +139,7 @@ def _nearest(space, n: int) -> np.ndarray:
     else:
         from scipy.spatial import cKDTree
 
-        _, _, vt = np.linalg.svd(z - z.mean(axis=0), full_matrices=False)
-        projected = z @ vt[:16].T
+        projected = z @ _leading_axes(z, 16).T
         _, neighbour = cKDTree(projected).query(projected, k=2)
         nearest = np.linalg.norm(z - z[neighbour[:, 1]], axis=1)
     out[index] = nearest / scale
