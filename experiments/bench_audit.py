@@ -6,7 +6,7 @@ embedded image column per frame), then, in the same run and on the same files, t
 measures the peak resident memory of:
 
   calibra_cold   `calibra audit DATA --json` in an empty workspace, every shipped metric
-  calibra_warm   the same command again (nothing changed)
+  calibra_warm   the same command again (nothing changed): the median of 5 runs
   calibra_engine_metrics  a cold audit with only the per-frame SQL metrics (n_frames, jitter_cv,
                  dropout_rate, nan_count, frame_index_gaps and the timing view's three): the baseline
   naive          each episode's whole Parquet file read with pyarrow, metrics looped in numpy
@@ -100,8 +100,8 @@ def run_round(data: Path, scratch: Path, doctor: str | None, naive: bool, cold_c
     workspace = scratch / ("workspace_cold_cache" if cold_cache else "workspace_warm_cache")
     shutil.rmtree(workspace, ignore_errors=True)
     calibra = [sys.executable, "-m", "calibra", "audit", str(data), "--json"]
-    env = {**os.environ, "CALIBRA_HOME": str(workspace)}
-    results = {"calibra_cold": timed(calibra, env), "calibra_warm": timed(calibra, env)}
+    env = calibra_env(workspace)
+    results = {"calibra_cold": timed(calibra, env), "calibra_warm": warm_runs(timed, calibra, env)}
     shutil.rmtree(workspace, ignore_errors=True)
     results["calibra_engine_metrics"] = timed(calibra, {**env, "CALIBRA_MACROS": str(engine_macros(scratch))})
     if naive:
@@ -123,6 +123,26 @@ def run_round(data: Path, scratch: Path, doctor: str | None, naive: bool, cold_c
         cold["time_vs_engine_metrics"] = cold["wall_s"] / base["wall_s"]
     shutil.rmtree(workspace, ignore_errors=True)
     return results
+
+
+WARM_RUNS = 5  # the warm audit takes half a second: its median of a few runs, this machine being noisy
+
+
+def warm_runs(timed, cmd, env) -> dict:
+    """The warm audit WARM_RUNS times: the median run's figures, with every run's time."""
+    runs = [timed(cmd, env) for _ in range(WARM_RUNS)]
+    ok = sorted((r for r in runs if r.get("rc") == 0), key=lambda r: r["wall_s"])
+    if not ok:
+        return runs[0]
+    return {**ok[len(ok) // 2], "runs_s": [round(r["wall_s"], 3) for r in runs]}
+
+
+def calibra_env(workspace: Path) -> dict:
+    """The environment calibra runs in: its own workspace, and Python caching bytecode as after a
+    pip install (the baseline's virtual environment has it from pip; a PYTHONDONTWRITEBYTECODE
+    set on this machine would make calibra alone compile its modules on every run)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    return {**env, "CALIBRA_HOME": str(workspace)}
 
 
 ENGINE_METRICS = ("integrity/n_frames", "integrity/non_increasing_steps", "integrity/nan_count",
@@ -166,7 +186,10 @@ def install_baseline(commit: str, scratch: Path) -> list[str] | str:
     p = subprocess.run([str(venv / "bin" / "pip"), "install", "--quiet", str(source)], capture_output=True)
     if p.returncode != 0:
         return f"pip install of {commit} failed: {p.stderr.decode()[-300:]}"
-    return [str(venv / "bin" / "python"), "-m", "calibra"]
+    # Its console script, not `python -m calibra`: -m puts the working directory first on sys.path,
+    # so run from this checkout it imported this checkout's calibra, not the baseline (the figures
+    # "at 5aa5f0e" of earlier runs were this code's).
+    return [str(venv / "bin" / "calibra")]
 
 
 def metric_costs(data: Path, scratch: Path) -> dict:
@@ -190,8 +213,7 @@ def scale_round(args, scratch: Path, base: dict) -> dict:
         shutil.rmtree(workspace, ignore_errors=True)
         if cold_cache:
             evict(data)
-        env = {**os.environ, "CALIBRA_HOME": str(workspace)}
-        r = measure([sys.executable, "-m", "calibra", "audit", str(data), "--json"], env)
+        r = measure([sys.executable, "-m", "calibra", "audit", str(data), "--json"], calibra_env(workspace))
         one = base.get(label, {}).get("calibra_cold", {})
         if r.get("rc") == 0 and one.get("rc") == 0:
             r.pop("stderr_tail", None)
