@@ -18,7 +18,6 @@ with a higher version sits beside the old one; the highest version of each name 
 
 import hashlib
 import importlib.util
-import inspect
 import os
 import re
 import sys
@@ -172,7 +171,9 @@ def parse_python(path: Path) -> list[Macro]:
         found.append(Macro(
             name=spec.name, version=spec.version, analyzer=spec.analyzer, unit=spec.unit, better=spec.better,
             view=PYTHON_VIEW, args=spec.needs, description=spec.description, citation=spec.citation,
-            negligible=float(spec.negligible), path=path, body=inspect.getsource(function),
+            # The body is the file that defines it (inspect.getsource tokenised every file: half of
+            # the scan, on every command, warm or not).
+            negligible=float(spec.negligible), path=path, body=sources[0],
             relative=spec.relative, table=spec.table, code_hash=_digest(*sources), kernel=function,
         ))
     return found
