@@ -12,6 +12,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import duckdb
+import pyarrow as pa
+
 from calibra.dataset import open_dataset
 from calibra.errors import CalibraError
 from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S, drop_command
@@ -142,6 +145,12 @@ class Session:
                     self._verdicts(fresh)
                 except CalibraError as exc:
                     self._say_once("error", ("error", str(exc)), {"error": str(exc)})
+                except (duckdb.Error, pa.ArrowException, OSError):
+                    if files.stat(files.recording_files(self.root)) == snap:
+                        raise  # nothing moved: a real error
+                    # The recorder replaced a file while it was read (a v3.0 recorder rewrites its
+                    # data file each episode): what was read is void; judge again once it settles.
+                    return self.options.poll_s
                 self._landed = snap
             else:
                 return self.options.poll_s  # complete in size, not yet in content: look again soon

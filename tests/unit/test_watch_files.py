@@ -103,3 +103,52 @@ def test_a_stream_that_repeats_an_episode_number_is_bad_input(tmp_path):
             rec.feed(f'{{"episode": {episode}, "t": {t / 30}, "action": [0.1, 0.2], "state": [0.1, 0.2]}}')
     with pytest.raises(BadInput, match="episode 0 was recorded already"):
         rec.feed('{"episode": 0, "t": 0.0, "action": [0.1, 0.2], "state": [0.1, 0.2]}')
+
+
+def _two_episode_session(tmp_path, events):
+    eps = simulate_dataset(2, 60, 4, 30.0, seed=3, defects={})
+    root = tmp_path / "rec"
+    writer = LeRobotV21Writer(root, 30.0, 4)
+    for ep in eps:
+        writer.add(ep)
+    options = WatchOptions(workspace=str(tmp_path / "ws"), settle_s=0.0, poll_s=0.05, stale_after_s=None,
+                           from_start=True)
+    return root, Session(root, options, lambda kind, data: events.append((kind, data)))
+
+
+def test_a_file_replaced_while_it_is_read_is_judged_again(tmp_path, monkeypatch):
+    # A v3.0 recorder rewrites its data file each episode; one rewritten during the landing made
+    # DuckDB fail on the half-old file (CI, once). Watch must read again, not stop.
+    import duckdb
+
+    events, calls = [], []
+    root, session = _two_episode_session(tmp_path, events)
+    judge = Session._verdicts
+
+    def racing(self, fresh):
+        calls.append(fresh)
+        if len(calls) == 1:
+            data = sorted((root / "data").rglob("*.parquet"))[0]
+            time.sleep(0.01)
+            data.write_bytes(data.read_bytes())  # the same bytes, a new modification time
+            raise duckdb.Error("don't know what type: ")
+        return judge(self, fresh)
+
+    monkeypatch.setattr(Session, "_verdicts", racing)
+    session.run(stop_after=2, timeout_s=60)
+    assert len(calls) == 2
+    assert [d["episode_index"] for kind, d in events if kind == "verdict"] == [0, 1]
+    assert not [d for kind, d in events if kind == "error"]
+
+
+def test_a_read_error_with_nothing_changed_is_raised(tmp_path, monkeypatch):
+    import duckdb
+
+    root, session = _two_episode_session(tmp_path, [])
+
+    def broken(self, fresh):
+        raise duckdb.Error("don't know what type: ")
+
+    monkeypatch.setattr(Session, "_verdicts", broken)
+    with pytest.raises(duckdb.Error):
+        session.step()
