@@ -122,47 +122,6 @@ def _python_frame(ids: list[int], columns: dict[str, list], metrics: list[Macro]
     return pl.from_arrow(pa.table(arrays))
 
 
-class _Gathered:
-    """One metric's values over a pass, copied chunk by chunk into arrays sized for the pass's
-    episodes (grown by doubling where more come): each chunk's own small arrays are then freed at
-    once instead of pinning the heap between the metrics' temporaries, which at 10 M frames left
-    about 200 MB of fragments."""
-
-    def __init__(self, capacity: int):
-        self.capacity = capacity
-        self.done: list[kernels.Column] = []  # full blocks, and blocks of another width
-        self.values: np.ndarray | None = None
-        self.valid = np.zeros(0, dtype=bool)
-        self.strict, self.size = True, 0
-
-    def add(self, column: kernels.Column) -> None:
-        n = len(column.valid)
-        values = column.values.reshape(n, *column.values.shape[1:])
-        if self.values is not None and (values.shape[1:] != self.values.shape[1:] or column.strict != self.strict):
-            self._close()
-        if self.values is None:
-            self.values = np.empty((max(self.capacity, n), *values.shape[1:]), dtype=np.float64)
-            self.valid = np.empty(len(self.values), dtype=bool)
-            self.strict, self.size = column.strict, 0
-        if self.size + n > len(self.values):  # more episodes than expected
-            grown = max(2 * len(self.values), self.size + n)
-            self.values = np.concatenate([self.values[:self.size], np.empty((grown - self.size, *values.shape[1:]))])
-            self.valid = np.concatenate([self.valid[:self.size], np.empty(grown - self.size, dtype=bool)])
-        self.values[self.size:self.size + n] = values
-        self.valid[self.size:self.size + n] = column.valid
-        self.size += n
-
-    def _close(self) -> None:
-        self.done.append(kernels.Column(self.values[:self.size], self.valid[:self.size], self.strict))
-        self.capacity = max(1, self.capacity - self.size)
-        self.values = None
-
-    def parts(self) -> list[kernels.Column]:
-        if self.values is not None:
-            self._close()
-        return self.done
-
-
 class PythonPass:
     """The per-chunk metrics over some episodes (Python metrics, and SQL macros over the
     step_intervals clock): one read of the frames, chunk by chunk."""
@@ -210,14 +169,10 @@ class PythonPass:
         2-core benchmark machine) but never costs; at most two chunks per thread are in flight,
         which bounds the memory.
         """
-        ids, gathered = [], {}
-        # Episodes the pass will give (a hint: more are taken, and arrays are only touched as filled).
-        expected = len(episodes) if episodes is not None else int((self.info or {}).get("n_episodes") or 1024)
+        ids, columns = [], {}
 
         def keep(name: str, column: kernels.Column) -> None:
-            if name not in gathered:
-                gathered[name] = _Gathered(max(expected, 1))
-            gathered[name].add(column)
+            columns.setdefault(name, []).append(column)
 
         in_flight: deque = deque()
         sql_everyone = [m for m in everyone if m.kernel is None]
@@ -257,7 +212,7 @@ class PythonPass:
                     in_flight.clear()
                     clocks.clear()
                     ids.clear()
-                    gathered.clear()
+                    columns.clear()
                     continue
                 in_flight.append((pool.submit(self.compute, chunk, everyone, dirty_only, dirty, constants,
                                               with_moments), chunk))
@@ -269,7 +224,7 @@ class PythonPass:
             run_clocks()
             while in_flight:
                 collect(in_flight.popleft())
-        return ids, {name: values.parts() for name, values in gathered.items()}
+        return ids, columns
 
     def frame(self, episodes: list[int] | None, everyone: list[Macro], dirty_only: list[Macro], dirty: set[int],
               constants: Constants, with_moments: bool, frame_metrics: list[Macro], chunks=None) -> pl.DataFrame:
