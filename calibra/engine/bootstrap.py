@@ -9,17 +9,11 @@ INDEX_VALUES = 2_000_000  # resampling indices drawn at a time (16 MB)
 RESAMPLED_VALUES = 250_000  # resampled values in memory at once (2 MB)
 
 
-def mean_interval(values: np.ndarray, n_resamples: int = N_RESAMPLES, level: float = LEVEL,
-                  seed: int = SEED) -> tuple[float, float, float]:
-    """(mean, ci_low, ci_high) of ``values``; NaN-free input, episodes as the resampling unit."""
-    return mean_intervals([values], n_resamples, level, seed)[0]
-
-
 def mean_intervals(columns: list[np.ndarray], n_resamples: int = N_RESAMPLES, level: float = LEVEL,
                    seed: int = SEED) -> list[tuple[float, float, float]]:
-    """mean_interval of each column. Columns of one size share their resampling indices (the
-    same draws for every metric defined on as many episodes), drawn once, a block at a time, and
-    never all held: at 20,000 episodes they are 160 MB."""
+    """(mean, ci_low, ci_high) of each column (NaN-free, episodes as the resampling unit). Columns
+    of one size share their resampling indices (the same draws for every metric defined on as many
+    episodes), drawn once, a block at a time, and never all held: at 20,000 episodes they are 160 MB."""
     columns = [np.asarray(c, dtype=float) for c in columns]
     out: list[tuple[float, float, float]] = [(float("nan"),) * 3 for _ in columns]
     means: dict[int, np.ndarray] = {}

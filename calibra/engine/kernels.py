@@ -115,6 +115,14 @@ def list_rows(column: pa.Array, width: int | None) -> tuple[np.ndarray | None, n
     return x, good, width
 
 
+def widest_rows(column: pa.Array) -> tuple[np.ndarray | None, np.ndarray, int]:
+    """list_rows at the widest width among the column's present rows (those of another width are
+    unusable): a per-episode vector column read back as a matrix."""
+    present = column.is_valid().to_numpy(zero_copy_only=False) if len(column) else np.zeros(0, dtype=bool)
+    width = int(np.diff(column.offsets.to_numpy())[present].max(initial=0)) if len(column) else 0
+    return list_rows(column, width)
+
+
 @dataclass
 class _Frames:
     """Rows read so far and not yet given out: numpy columns, cut at episode boundaries."""

@@ -170,10 +170,6 @@ class PythonPass:
         which bounds the memory.
         """
         ids, columns = [], {}
-
-        def keep(name: str, column: kernels.Column) -> None:
-            columns.setdefault(name, []).append(column)
-
         in_flight: deque = deque()
         sql_everyone = [m for m in everyone if m.kernel is None]
         sql_dirty = [m for m in dirty_only if m.kernel is None]
@@ -187,7 +183,7 @@ class PythonPass:
             future, chunk = future_and_chunk
             ids.extend(chunk.ids.tolist())
             for name, column in future.result().items():
-                keep(name, column)
+                columns.setdefault(name, []).append(column)
 
         def run_clocks():
             # The SQL macros over the clock, a few chunks to a query, on this thread: DuckDB's
@@ -201,7 +197,8 @@ class PythonPass:
                 only = np.isin(group.ids, list(dirty))
                 for metric in sql_everyone + sql_dirty:
                     column = found[metric.name]
-                    keep(metric.name, column if metric in sql_everyone else column.masked(only))
+                    columns.setdefault(metric.name, []).append(column if metric in sql_everyone
+                                                               else column.masked(only))
             clocks.clear()
 
         with ThreadPoolExecutor(max_workers=WORKERS) as pool:
@@ -211,8 +208,7 @@ class PythonPass:
                         future.cancel()
                     in_flight.clear()
                     clocks.clear()
-                    ids.clear()
-                    columns.clear()
+                    ids, columns = [], {}
                     continue
                 in_flight.append((pool.submit(self.compute, chunk, everyone, dirty_only, dirty, constants,
                                               with_moments), chunk))
@@ -281,15 +277,10 @@ def constants_from_moments(table: pl.DataFrame) -> dict:
 def _moment_rows(column: pl.Series) -> tuple[np.ndarray, int, np.ndarray]:
     """A moment column as (episodes holding it at the column's widest width, that width,
     (episodes, width) float64 values): numpy from the Arrow buffers, not Python lists."""
-    arrow = column.to_arrow()
-    arrow = arrow.combine_chunks() if isinstance(arrow, pa.ChunkedArray) else arrow
-    valid = arrow.is_valid().to_numpy(zero_copy_only=False) if len(arrow) else np.zeros(0, dtype=bool)
-    widths = np.diff(arrow.offsets.to_numpy()) if len(arrow) else np.zeros(0, dtype=np.int64)
-    width = int(widths[valid].max(initial=0))
-    if width == 0:
-        return np.zeros(len(arrow), dtype=bool), 0, np.empty((len(arrow), 0))
-    values, good, _ = kernels.list_rows(arrow, width)
-    return valid & good, width, values.astype(np.float64, copy=False)
+    values, good, width = kernels.widest_rows(column.to_arrow())
+    if values is None:
+        return np.zeros(column.len(), dtype=bool), 0, np.empty((column.len(), 0))
+    return good, width, values.astype(np.float64, copy=False)
 
 
 def materialise(con: duckdb.DuckDBPyConnection, folder: Path, macros: dict[str, Macro], info: dict,

@@ -22,18 +22,10 @@ NEAR_DUPLICATE_RMS = 0.05
 FEATURE = "action_signature"
 
 
-def _one_array(column) -> pa.Array:
-    return column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
-
-
 def _matrix(column: pa.Array) -> np.ndarray:
     """A list column as an (episodes, width) matrix at its longest width: NaN rows where NULL or
     of another width."""
-    if len(column) == 0:
-        return np.empty((0, 0))
-    valid = column.is_valid().to_numpy(zero_copy_only=False)
-    width = int(np.diff(column.offsets.to_numpy())[valid].max(initial=0))
-    x, _, _ = kernels.list_rows(column, width)  # rows of another width come back NaN
+    x, _, width = kernels.widest_rows(column)
     return np.full((len(column), width), np.nan) if x is None else x.astype(np.float64, copy=False)
 
 
@@ -43,7 +35,7 @@ def write_pairs(folder: Path, metrics: pl.DataFrame) -> None:
     held five times the column's size: 350 MB at 20,000 episodes)."""
     ids = metrics["episode_index"].to_numpy()
     has_feature = FEATURE in metrics.columns  # absent when its macro is not loaded
-    matrix = _matrix(_one_array(metrics[FEATURE].to_arrow())) if has_feature else np.empty((len(ids), 0))
+    matrix = _matrix(metrics[FEATURE].to_arrow()) if has_feature else np.empty((len(ids), 0))
     width = matrix.shape[1]
     pairs, nearest = pairs_and_nearest(matrix, NEAR_DUPLICATE_RMS) if width else ([], np.full(len(ids), np.nan))
     ws.write_parquet(folder / ws.NEAR_DUPLICATES_PARQUET, pa.table({

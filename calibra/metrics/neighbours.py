@@ -77,17 +77,9 @@ def near_duplicate_pairs(signatures: np.ndarray, threshold: float,
     return _near_duplicates(_rms_space(signatures, points), threshold)
 
 
-def nearest_neighbour_distances(signatures: np.ndarray, points: int = SIGNATURE_POINTS) -> np.ndarray:
-    """Each episode's RMS distance to its nearest other episode, in standardised signature space.
-
-    Exact (blocked distance matrices) up to BRUTE_FORCE_MAX episodes; beyond, a k-d tree on the 16
-    leading principal components gives the neighbour, whose full distance is then reported.
-    """
-    return _nearest(_rms_space(signatures, points), np.shape(signatures)[0])
-
-
 def pairs_and_nearest(signatures: np.ndarray, threshold: float, points: int = SIGNATURE_POINTS):
-    """near_duplicate_pairs and nearest_neighbour_distances, standardising the signatures once."""
+    """near_duplicate_pairs, and each episode's nearest-neighbour distance (_nearest), with the
+    signatures standardised once for both."""
     space = _rms_space(signatures, points)
     return _near_duplicates(space, threshold), _nearest(space, np.shape(signatures)[0])
 
@@ -124,6 +116,12 @@ def _near_duplicates(space, threshold: float) -> list[tuple[int, int, float]]:
 
 
 def _nearest(space, n: int) -> np.ndarray:
+    """Each of the ``n`` episodes' RMS distance to its nearest other episode, in standardised
+    signature space (NaN where its signature is not finite).
+
+    Exact (blocked distance matrices) up to BRUTE_FORCE_MAX episodes; beyond, a k-d tree on the 16
+    leading principal components gives the neighbour, whose full distance is then reported.
+    """
     out = np.full(n, np.nan)
     z, index, scale = space
     if z.shape[0] < 2:

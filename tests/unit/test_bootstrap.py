@@ -27,8 +27,3 @@ def test_block_wise_intervals_equal_the_whole_matrix(n):
     assert got[3] == (3.0, 3.0, 3.0)
     assert all(np.isnan(got[4]))
     assert got[1][1] < got[1][0] < got[1][2]
-
-
-def test_one_column_is_its_own_interval():
-    values = np.arange(50, dtype=float)
-    assert bootstrap.mean_interval(values) == bootstrap.mean_intervals([values])[0]
