@@ -4,7 +4,6 @@ of that episode, and the live checks of its rate and clock. No second definition
 the metrics are the macros' values in episode_metrics, the thresholds certify_rules.csv's.
 """
 
-
 from calibra.engine.open import Catalog
 from calibra.reports.audit import POLICY_CHUNKS
 from calibra.reports.certify import finding_remedies, findings, run_rules

@@ -116,9 +116,10 @@ def blend(heuristic_value: float, bad: dict, recorded: list[dict], half_width: f
         return {"predicted": heuristic_value, "half_width": half_width, "used": [], "alpha": 0.0}
     w = [1.0 / max(d, IDW_FLOOR) ** 2 for d, _, _ in near]
     total = sum(w) + 1.0 / PRIOR_DISTANCE ** 2
-    correction = sum(wi * e for wi, (_, _, e) in zip(w, near, strict=True)) / total
+    weighted_error = sum(wi * e for wi, (_, _, e) in zip(w, near, strict=True))
+    correction = weighted_error / total
     alpha = sum(w) / total
-    mean_error = sum(wi * e for wi, (_, _, e) in zip(w, near, strict=True)) / sum(w)
+    mean_error = weighted_error / sum(w)
     spread = math.sqrt(sum(wi * (e - mean_error) ** 2 for wi, (_, _, e) in zip(w, near, strict=True)) / sum(w))
     used = sorted(({"dataset": r["dataset"], "policy": r["policy"], "measured": r["measured"],
                     "distance": round(d, 4), "recorded_at": str(r["recorded_at"])} for d, r, _ in near),
