@@ -12,6 +12,7 @@ from functools import cached_property
 import numpy as np
 
 from calibra.metrics.kinematics import as_2d
+from calibra.metrics.response import Response, command_response
 from calibra.metrics.segments import Batch
 
 DEFAULT_JERK_SIGMA = 5.0
@@ -66,6 +67,12 @@ class Frames:
     @cached_property
     def states(self) -> Batch:
         return Batch(self.t, self.state, self.seg, self.n)
+
+    @cached_property
+    def response(self) -> Response:
+        """How the state follows the command, action dimension by state dimension
+        (:mod:`calibra.metrics.response`); for action and state of different widths."""
+        return command_response(self.action, self.state, self.seg, self.n, self.options.fps)
 
     @property
     def action_velocity(self) -> Batch:

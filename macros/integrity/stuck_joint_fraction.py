@@ -4,26 +4,30 @@ import numpy as np
 
 from calibra.metrics import segments as sg
 from calibra.metrics.define import metric
-from calibra.metrics.frames import Frames
+from calibra.metrics.frames import Constants, Frames
 from calibra.metrics.kinematics import MOVING_FRACTION
 
 
 @metric(
     name="stuck_joint_fraction",
-    version=1,
+    version=2,
+    relative=True,  # the dataset-wide range: a joint held at its limit is resting, not stuck
     analyzer="integrity",
     unit="fraction of commanded frames",
     better="lower",
     needs=("action", "state"),
     negligible=0.05,
     description=("For the worst joint, the share of its commanded frames (|da| >= 5% of its p95) that fall in its "
-                 "longest run of an unchanging state: one long run is a joint that stopped responding. NULL when "
-                 "action and state widths differ."),
+                 "longest run of an unchanging state: one long run is a joint that stopped responding. Where action "
+                 "and state widths differ and the action is a velocity command: for the worst state dimension, the "
+                 "commanded frames in its longest unchanging run that neither starts the episode (a body at rest "
+                 "until touched) nor holds the dimension's dataset-wide extreme (a gripper closed against its "
+                 "limit); NULL for a position target of another width."),
     citation="actuator fault detection by command/response mismatch (Isermann 2006, Fault-Diagnosis Systems)",
 )
 def stuck_joint_fraction(f: Frames) -> np.ndarray:
     if f.action.shape[1] != f.state.shape[1]:
-        return f.nan()  # other widths: action and state dimensions do not correspond
+        return _unpaired(f)  # other widths: action and state dimensions do not correspond
     n = f.n
     da, sd = f.actions.steps
     ds, _ = f.states.steps
@@ -50,10 +54,57 @@ def stuck_joint_fraction(f: Frames) -> np.ndarray:
     return out
 
 
-def compute_stuck_joint_fraction(action, state) -> float:
+def _unpaired(f: Frames) -> np.ndarray:
+    """Widths differ, and the action is a velocity command (as most of its dimensions read, see
+    :mod:`calibra.metrics.response`): a frame is commanded when any dimension's command is at least
+    5% of its 95th percentile, and every state dimension is held against the whole command."""
+    n, resp = f.n, f.response
+    da, sd = f.actions.steps
+    ds, _ = f.states.steps
+    command = np.where(resp.velocity[sd], np.abs(resp.command), np.abs(da))
+    p95 = sg.quantile(command, sd, n, 0.95)
+    with np.errstate(invalid="ignore"):
+        commanded = ((command >= MOVING_FRACTION * p95[sd]) & (p95[sd] > 0)).any(axis=1)
+    total = sg.total(commanded.astype(float), sd, n)
+    first = sg.first_in_episode(sd)
+    frame = np.flatnonzero(f.seg[1:] == f.seg[:-1]) + 1  # the frame each step ends on
+    low, high = f.constants.state_low, f.constants.state_high
+    out = np.zeros(n)
+    for d in range(ds.shape[1]):
+        still = ds[:, d] == 0
+        if not still.any():
+            continue
+        # A run is a changing step (or an episode's first step) and the unchanging steps after it.
+        head = ~still | first
+        run = np.cumsum(head)
+        excluded = np.zeros(run[-1] + 1, dtype=bool)
+        excluded[run[head & first & still]] = True  # unchanged since the episode began: never moved yet
+        if low is not None and high is not None:
+            held = f.state[frame, d]
+            excluded[run[still & ((held <= low[d]) | (held >= high[d]))]] = True
+        weight = (commanded & still & ~excluded[run]).astype(float)
+        in_run = np.bincount(run, weights=weight)
+        run_seg = np.zeros(run[-1] + 1, dtype=np.int64)
+        run_seg[run] = sd
+        longest = sg.reduce(np.maximum, in_run[1:], run_seg[1:], n, 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = np.maximum(out, np.where(total >= 3, longest / total, 0.0))
+    # A position target: a joint resting while the others move holds its value with its own target
+    # unchanged, and which command is its own the widths do not say. Unmeasured.
+    paired = resp.state_dim >= 0
+    velocity = (resp.velocity & paired).sum(axis=1) > paired.sum(axis=1) / 2
+    out[(sg.counts(f.seg, n) < 3) | ~velocity] = np.nan
+    return out
+
+
+def compute_stuck_joint_fraction(action, state, state_low=None, state_high=None) -> float:
     """For the worst joint: the share of the frames it is commanded to move (|da| >= 5% of its
     95th percentile) that fall in its longest run of a state that does not change at all. A joint
     that stopped responding is one long run (about 0.7 when it sticks 30% into the episode); a
-    coarse encoder that moves now and then is many short runs. NaN when action and state differ
-    in width: their dimensions then do not correspond."""
-    return float(stuck_joint_fraction(Frames.one(action=action, state=state))[0])
+    coarse encoder that moves now and then is many short runs. Where action and state differ in
+    width and the action is a velocity command, every state dimension against the whole command
+    (``state_low`` / ``state_high``: the dataset-wide range, whose extremes are limits, not stuck
+    values)."""
+    constants = Constants(state_low=None if state_low is None else np.asarray(state_low, np.float64),
+                          state_high=None if state_high is None else np.asarray(state_high, np.float64))
+    return float(stuck_joint_fraction(Frames.one(action=action, state=state, constants=constants))[0])

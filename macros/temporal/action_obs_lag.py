@@ -5,32 +5,33 @@ import numpy as np
 from calibra.metrics import segments as sg
 from calibra.metrics.define import metric
 from calibra.metrics.frames import Frames, Options
-
-MAX_LAG_S = 1.0
+from calibra.metrics.response import MAX_LAG_S
 
 
 @metric(
     name="action_obs_lag",
-    version=1,
+    version=2,
     analyzer="temporal",
     unit="frames",
     better="lower",
     needs=("action", "state"),
     negligible=1,
     description=("Frames of lag (0 to 1 s) maximising the cross-correlation of action velocity and state velocity, "
-                 "summed over dimensions. NULL when action and state widths differ."),
+                 "summed over dimensions (1 is an immediate response). Where action and state widths differ, each "
+                 "action dimension is paired with the state dimension whose step follows it most closely, the "
+                 "action read as a velocity command or a position target as the data says."),
     citation="time-delay estimation by cross-correlation (Knapp & Carter 1976)",
 )
 def action_obs_lag(f: Frames) -> np.ndarray:
+    if f.action.shape[1] != f.state.shape[1]:
+        return f.response.lag  # no dimension-by-dimension correspondence: pair them by the data
     return action_obs_lag_batch(f)
 
 
 def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
     """Per episode: the frame lag in [0, fps * max_lag_s] maximising the cross-correlation of the
-    z-scored action and state velocities, summed over dimensions (NaN when widths differ)."""
+    z-scored action and state velocities, summed over dimensions (equal widths)."""
     seg, n, fps = f.seg, f.n, f.options.fps
-    if f.action.shape[1] != f.state.shape[1]:
-        return f.nan()  # other widths: action and state dimensions do not correspond
     width = f.action.shape[1]
     va, sv = f.actions.steps
     vs, _ = f.states.steps
@@ -92,9 +93,8 @@ def _fast_length(n: int) -> int:
     return best
 
 
-def compute_action_obs_lag(action, state, fps: float, max_lag_s: float = MAX_LAG_S) -> float:
-    """Frames by which the state's velocity trails the action's: the lag in [0, fps * max_lag_s]
-    maximising their cross-correlation, summed over the dimensions (z-scored). NaN when action and
-    state differ in width."""
-    return float(action_obs_lag_batch(Frames.one(action=action, state=state, options=Options(fps=fps)),
-                                      max_lag_s)[0])
+def compute_action_obs_lag(action, state, fps: float) -> float:
+    """Frames by which the state's velocity trails the action's: the lag in [0, fps * 1 s]
+    maximising their cross-correlation, summed over the dimensions (z-scored). Where action and
+    state differ in width, over the pairs :mod:`calibra.metrics.response` finds."""
+    return float(action_obs_lag(Frames.one(action=action, state=state, options=Options(fps=fps)))[0])

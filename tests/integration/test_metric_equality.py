@@ -64,7 +64,8 @@ def test_sql_macros_equal_numpy_functions(root):
             "action_state_divergence": metrics.compute_action_state_divergence(a, s),
             "action_obs_lag": metrics.compute_action_obs_lag(a, s, fps),
             "frozen_state_fraction": metrics.compute_frozen_state_fraction(a, s),
-            "stuck_joint_fraction": metrics.compute_stuck_joint_fraction(a, s),
+            "stuck_joint_fraction": metrics.compute_stuck_joint_fraction(a, s, s_lo, s_hi),
+            "command_offset": metrics.compute_command_offset(a, s, fps),
             "contact_density": metrics.compute_contact_density(a, s),
             # SQL macros: numpy oracles written here and in tests/reference.py, not the definitions
             "nan_count": int(np.size(a) + np.size(s) - np.isfinite(a).sum() - np.isfinite(s).sum()),

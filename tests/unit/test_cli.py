@@ -49,8 +49,9 @@ def test_audit_json_and_default_command(make_dataset):
     assert a["metrics"] == b["metrics"]
     assert {m["metric"] for m in a["metrics"]} >= {"n_frames", "jitter_cv", "dropout_rate"}
     for m in a["metrics"]:
-        if m["n_episodes"] == 0:  # defined on no episode (no camera timestamps here): NULL, not 0
-            assert m["mean"] is None and m["metric"] == "camera_lag_std"
+        if m["n_episodes"] == 0:  # defined on no episode here (no camera timestamps; action and state
+            # of equal widths): NULL, not 0
+            assert m["mean"] is None and m["metric"] in ("camera_lag_std", "command_offset")
         else:
             assert m["ci_low"] <= m["mean"] <= m["ci_high"]
     assert b["materialisation"]["computed_episodes"] == 0  # the second run reused everything

@@ -1,0 +1,176 @@
+"""How the state answers the command where action and state dimensions do not correspond one to
+one: an end-effector delta command beside a joint or object state (Metaworld, robomimic, Isaac
+Lab), a 6-joint command beside a 7-value state.
+
+Per episode, each action dimension is paired with the state dimension whose step follows it most
+closely: the peak, over lags 0 to 1 s, of the normalised cross-correlation of the command with
+the state's step. The command is either the action itself (a velocity or delta command: the
+state moves by it) or the action's step (a position target: the state moves as the target
+does), whichever the state follows more closely; the data says which, pair by pair. A lag of 1
+is an immediate response in both readings, as in ``action_obs_lag`` with equal widths: the
+command recorded at frame t moves the state into frame t + 1.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from calibra.metrics import segments as sg
+
+MAX_LAG_S = 1.0
+STRONG = 0.8  # a pair correlating this closely is a command and its response, not a coincidence
+MIN_FRAMES = 8  # fewer frames give a cross-correlation of a handful of products: no pairing
+MIN_MOVING = 0.25  # the share of steps a command and a state must change on to be paired
+BLOCK_BYTES = 32 << 20  # the cross-correlations of a block of episodes held at once
+
+
+@dataclass
+class Response:
+    """Per episode (n,) and per episode and action dimension (n, Da)."""
+
+    lag: np.ndarray  # (n,) frames: the shortest lag of a strong pair; NaN where none
+    state_dim: np.ndarray  # (n, Da) the state dimension paired with each action dimension, -1 where none
+    pair_lag: np.ndarray  # (n, Da) that pair's own best lag
+    r: np.ndarray  # (n, Da) |correlation| at that lag, 0 where none
+    velocity: np.ndarray  # (n, Da) True: the state follows the action itself; False: the action's step
+    rows: np.ndarray  # (n,) steps in the episode
+    starts: np.ndarray  # (n,) each episode's first row in ``command`` and ``state_step``
+    command: np.ndarray  # (steps, Da) the action at each step's end frame (a velocity command's value)
+    state_step: np.ndarray  # (steps, Ds) s[t + 1] - s[t]
+
+
+def _zscore(x: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
+    """Each episode's columns centred and scaled to unit variance; a constant column is 0."""
+    centred = x - sg.mean(x, seg, n)[seg]
+    std = np.sqrt(sg.mean(centred**2, seg, n))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.nan_to_num(centred / np.where(std > 0, std, np.inf)[seg])  # NaN rows: their episode is dropped
+
+
+def command_response(action: np.ndarray, state: np.ndarray, seg: np.ndarray, n: int, fps: float) -> Response:
+    """Each episode's pairing of action to state dimensions, by FFT cross-correlation over blocks
+    of episodes padded to a common length (a value depends on its episode's frames alone)."""
+    same = seg[1:] == seg[:-1]
+    steps_seg = seg[1:][same]
+    command = sg.rows(action[1:], same)
+    action_step = sg.rows(action[1:] - action[:-1], same)
+    state_step = sg.rows(state[1:] - state[:-1], same)
+    da, ds = action.shape[1], state.shape[1]
+    # Rows 0..da-1 of the command block are the action itself, da..2da-1 its step.
+    z_command = np.hstack([_zscore(command, steps_seg, n), _zscore(action_step, steps_seg, n)])
+    z_state = _zscore(state_step, steps_seg, n)
+    rows = sg.counts(steps_seg, n)
+    # A sparse signal (a few changing steps: an object touched once, a command held at its limit)
+    # correlates perfectly with any pulse of the other at some lag; only a command and a state that
+    # change on a good share of the steps can be paired.
+    moving = sg.total((state_step != 0).astype(np.int64), steps_seg, n) >= MIN_MOVING * rows[:, None]
+    varied = sg.total((action_step != 0).astype(np.int64), steps_seg, n) >= MIN_MOVING * rows[:, None]
+    starts = np.r_[0, np.cumsum(rows)[:-1]]
+    max_lag = np.minimum(int(round(fps * MAX_LAG_S)) if fps > 0 else 0, rows // 2)
+    out = Response(np.full(n, np.nan), np.full((n, da), -1), np.zeros((n, da), dtype=np.int64), np.zeros((n, da)),
+                   np.zeros((n, da), dtype=bool), rows, starts, command, state_step)
+    if not steps_seg.size:
+        return out
+    longest = int(rows.max())
+    per_episode = 2 * da * ds * 2 * (longest + int(max_lag.max()) + 1) * 8
+    chunk = max(1, BLOCK_BYTES // max(1, per_episode))
+    for first in range(0, n, chunk):
+        ids = np.arange(first, min(n, first + chunk))
+        length = int(rows[ids].max(initial=0))
+        if length < MIN_FRAMES:
+            continue
+        k_max = int(max_lag[ids].max(initial=0))
+        n_fft = length + k_max + 1  # lags up to k_max without wrap-around
+        block_c = np.zeros((ids.size, 2 * da, length))
+        block_s = np.zeros((ids.size, ds, length))
+        lo, hi = starts[ids[0]], starts[ids[-1]] + rows[ids[-1]]
+        e = steps_seg[lo:hi] - ids[0]
+        r = np.arange(lo, hi) - starts[steps_seg[lo:hi]]
+        block_c[e, :, r], block_s[e, :, r] = z_command[lo:hi], z_state[lo:hi]
+        block_s *= moving[ids][:, :, None]
+        block_c *= np.tile(varied[ids], 2)[:, :, None]
+        fc = np.conj(np.fft.rfft(block_c, n_fft, axis=2))
+        fs = np.fft.rfft(block_s, n_fft, axis=2)
+        cross = np.fft.irfft(fc[:, :, None, :] * fs[:, None, :, :], n_fft, axis=3)[..., : k_max + 1]
+        # cross[e, c, s, k] = sum_t c[t] s[t+k] over t < rows - k; Pearson's r of the two windows it
+        # multiplies, each centred on its own mean (a window where both hold still is not a match).
+        k = np.arange(k_max + 1)
+        count = np.maximum(rows[ids][:, None] - k[None, :], 1).astype(np.float64)  # (E, K + 1)
+        last = np.maximum(rows[ids][:, None] - k[None, :] - 1, 0)  # the command window's last row
+        sum_c = np.take_along_axis(np.cumsum(block_c, axis=2), last[:, None, :], axis=2)
+        sq_c = np.take_along_axis(np.cumsum(block_c**2, axis=2), last[:, None, :], axis=2)
+        sum_s, sq_s = (x.sum(axis=2)[:, :, None] - np.concatenate(
+            [np.zeros((ids.size, ds, 1)), np.cumsum(x, axis=2)[:, :, :k_max]], axis=2)
+            for x in (block_s, block_s**2))  # the state window: rows k onwards
+        mean_c, mean_s = sum_c / count[:, None, :], sum_s / count[:, None, :]
+        var_c = np.maximum(sq_c - count[:, None, :] * mean_c**2, 0.0)
+        var_s = np.maximum(sq_s - count[:, None, :] * mean_s**2, 0.0)
+        covariance = cross - count[:, None, None, :] * mean_c[:, :, None, :] * mean_s[:, None, :, :]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            score = np.abs(covariance) / np.sqrt(var_c[:, :, None, :] * var_s[:, None, :, :])
+        score[score > 1.0 + 1e-9] = 0.0  # a window with (numerically) no variance
+        score[np.broadcast_to((k[None, :] > max_lag[ids][:, None])[:, None, None, :], score.shape)] = 0.0
+        score = np.nan_to_num(score, posinf=0.0)
+        peak_lag = score.argmax(axis=3)  # (E, 2da, ds)
+        peak = np.take_along_axis(score, peak_lag[..., None], axis=3)[..., 0]
+        # For each action dimension: the better of its two readings, then the best state dimension.
+        both = peak.reshape(ids.size, 2, da, ds)
+        reading = both.max(axis=3).argmax(axis=1)  # (E, da): 0 the action itself, 1 its step
+        chosen = np.take_along_axis(both, reading[:, None, :, None], axis=1)[:, 0]  # (E, da, ds)
+        best_state = chosen.argmax(axis=2)
+        best_r = np.take_along_axis(chosen, best_state[..., None], axis=2)[..., 0]
+        c_index = reading * da + np.arange(da)[None, :]
+        e_index = np.arange(ids.size)[:, None]
+        has = best_r > 0
+        strong = best_r >= STRONG
+        out.state_dim[ids] = np.where(has, best_state, -1)
+        out.pair_lag[ids] = peak_lag[e_index, c_index, best_state]
+        out.r[ids] = best_r
+        out.velocity[ids] = reading == 0
+        # The quickest closely followed response: a later one is a body the robot moves (the object
+        # it pushes answers the command too, a contact later).
+        pair_lag = out.pair_lag[ids]
+        out.lag[ids] = np.where(strong.any(axis=1), np.where(strong, pair_lag, np.iinfo(np.int64).max).min(axis=1),
+                                np.nan)
+    finite = sg.reduce(np.minimum, (np.all(np.isfinite(action), axis=1)
+                                    & np.all(np.isfinite(state), axis=1)).astype(float), seg, n, 1.0) > 0
+    out.lag[(rows < MIN_FRAMES) | ~finite] = np.nan
+    out.r[~finite] = 0.0
+    out.state_dim[~finite] = -1
+    return out
+
+
+def command_offsets(resp: Response) -> np.ndarray:
+    """(n, Da): for each action dimension read as a velocity command whose pair correlates at
+    least STRONG, the constant the command carries that the state does not follow, in
+    standard deviations of the command over the episode: fit step = alpha + beta * command at the
+    pair's lag, and the offset is -alpha / beta (the command at which the state stands still).
+    NaN where the pair is weak or a position target."""
+    n, da = resp.r.shape
+    out = np.full((n, da), np.nan)
+    rows, starts = resp.rows, resp.starts
+    for j in range(da):
+        use = np.flatnonzero((resp.r[:, j] >= STRONG) & resp.velocity[:, j] & (resp.state_dim[:, j] >= 0))
+        if not use.size:
+            continue
+        k = resp.pair_lag[use, j]
+        length = rows[use] - k
+        width = int(length.max(initial=0))
+        if width < 2:
+            continue
+        t = np.arange(width)[None, :]
+        valid = t < length[:, None]
+        x_at = np.where(valid, starts[use][:, None] + t, 0)
+        x = np.where(valid, resp.command[x_at, j], 0.0)
+        y = np.where(valid, resp.state_step[np.where(valid, x_at + k[:, None], 0), resp.state_dim[use, j][:, None]],
+                     0.0)
+        count = valid.sum(axis=1)
+        mx, my = x.sum(axis=1) / count, y.sum(axis=1) / count
+        dx = np.where(valid, x - mx[:, None], 0.0)
+        var = (dx**2).sum(axis=1) / count
+        with np.errstate(invalid="ignore", divide="ignore"):
+            beta = (dx * (y - my[:, None])).sum(axis=1) / count / var
+            alpha = my - beta * mx
+            out[use, j] = np.where((var > 0) & (beta != 0) & (length >= MIN_FRAMES), -alpha / beta / np.sqrt(var),
+                                   np.nan)
+    return out
