@@ -24,7 +24,9 @@ INTENDED = {
     "action_noise": ("ldlj", "sparc"),
     "add_latency": ("action_obs_lag",),
     "rate_factor": ("median_dt_s",),
-    "action_bias": (),  # moves where the actions sit, which no per-episode quality metric measures
+    # Moves where the actions sit: command_offset sees it where action and state differ in width;
+    # with equal widths the action reads as a position target, and nothing can tell a bias there.
+    "action_bias": (),
 }
 
 

@@ -100,6 +100,7 @@ def measure(root: Path, workspace: Path, task: str, seeds: int, rollouts: int, h
         rates.append(_metaworld.rollouts(task, act, rollouts, seed))
     return {"predicted": prediction["predicted"], "interval": prediction["interval"],
             "features": prediction["features"], "top_penalties": [p["feature"] for p in prediction["penalties"][:3]],
+            "penalised_values": {p["feature"]: p["value"] for p in prediction["penalties"]},
             "n_episodes": int(len(lengths)), "mean_length": float(lengths.mean()), "measured_by_seed": rates,
             "measured": float(np.mean(rates))}
 
