@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from calibra.cli import common, render
+from calibra.cli import common
 from calibra.engine import workspace as ws
 from calibra.reports.audit import POLICY_CHUNKS
 
@@ -42,4 +42,6 @@ def audit(
     if json_out:
         common.print_json(report)
     else:
+        from calibra.cli import render  # rich's tables: not imported for JSON
+
         render.print_audit(common.out, report)

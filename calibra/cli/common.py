@@ -10,17 +10,34 @@ from dataclasses import dataclass, field
 from typing import Annotated
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from calibra.errors import CalibraError
 from calibra.exit_codes import ExitCode
 from calibra.reports.jsonable import to_json  # noqa: F401 - the commands' JSON, as calibra.cli.common.to_json
 
+
+class LazyConsole:
+    """A rich Console made on first use: a command that only prints JSON never imports rich's
+    renderers (30-40 ms, as long as a warm audit takes to answer from its tables)."""
+
+    def __init__(self, **options):
+        self._options, self._console = options, None
+
+    @property
+    def console(self):
+        if self._console is None:
+            from rich.console import Console
+
+            self._console = Console(**self._options)
+        return self._console
+
+    def __getattr__(self, name):
+        return getattr(self.console, name)
+
+
 # A pipe or a file (cron's `>> log`) has no width: rich would squeeze every table into 80 columns.
-out = Console(soft_wrap=False, width=None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 160)
-err = Console(stderr=True)
+out = LazyConsole(soft_wrap=False, width=None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 160)
+err = LazyConsole(stderr=True)
 
 Source = Annotated[str, typer.Argument(
     help="A LeRobot folder, a Hub ID (lerobot/pusht), an HDF5 file or folder, a TFDS folder, or MCAP bags.")]
@@ -170,9 +187,11 @@ def progress(enabled: bool = True):
     if not enabled or not sys.stderr.isatty():
         yield lambda message, done=None, total=None: None
         return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
     columns = (SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())
-    with Progress(*columns, console=err, transient=True) as bar:
+    with Progress(*columns, console=err.console, transient=True) as bar:
         task = bar.add_task("working…", total=None)
 
         def step(message: str, done: int | None = None, total: int | None = None) -> None:
@@ -234,6 +253,8 @@ def print_json(data) -> None:
 
 def print_table(columns: list[str], rows: list[list], title: str | None = None) -> None:
     """Rows as a plain table on stdout (a transform's before / after, say)."""
+    from rich.table import Table
+
     t = Table(box=None, pad_edge=False, title=title, title_justify="left")
     for c in columns:
         t.add_column(c)
