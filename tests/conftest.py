@@ -7,6 +7,7 @@ import importlib.util
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from calibra.synth import simulate_dataset, write_lerobot_v21
@@ -93,3 +94,19 @@ def real_dataset_params(prefix: str):
     if not found:
         return [pytest.param(None, marks=pytest.mark.skip(reason=NO_SHARED_DATA))]
     return [pytest.param(p, id=p.name) for p in found]
+
+
+def delta_commands(length=300, seed=3):
+    """A velocity command (3-D, band-limited like an operator's) and a 6-D state it does not match
+    dimension by dimension: the hand it moves one frame later, the hand's previous position, an
+    object at rest until the hand reaches it, and a gripper that closes against its limit."""
+    rng = np.random.default_rng(seed)
+    a = np.zeros((length, 3))
+    for t in range(1, length):
+        a[t] = 0.9 * a[t - 1] + rng.normal(0, 0.3, 3)
+    hand = np.vstack([np.zeros((1, 3)), np.cumsum(a, axis=0)[:-1] * 0.01])
+    previous = np.vstack([hand[:1], hand[:-1]])[:, :1]
+    touched = length // 2
+    obj = np.r_[np.zeros(touched), hand[touched:, 1] - hand[touched, 1]][:, None]
+    gripper = np.minimum(np.arange(length) / 20.0, 1.0)[:, None]
+    return a, np.hstack([hand, previous, obj, gripper])

@@ -11,6 +11,7 @@ from calibra.metrics import compute_signature
 from calibra.metrics.frames import Constants, Frames, Options
 from calibra.metrics.neighbours import near_duplicate_pairs
 from calibra.metrics.segments import Batch
+from tests.conftest import delta_commands
 
 FS = 100.0
 
@@ -129,31 +130,15 @@ def test_clipping_ignores_binary_parked_and_resting_dimensions():
     assert metrics.compute_clipping_fraction(np.c_[clipped, binary[:, -1]]) > 0.15
 
 
-def _delta_commands(length=300, seed=3):
-    """A velocity command (3-D, band-limited like an operator's) and a 6-D state it does not match
-    dimension by dimension: the hand it moves one frame later, the hand's previous position, an
-    object at rest until the hand reaches it, and a gripper that closes against its limit."""
-    rng = np.random.default_rng(seed)
-    a = np.zeros((length, 3))
-    for t in range(1, length):
-        a[t] = 0.9 * a[t - 1] + rng.normal(0, 0.3, 3)
-    hand = np.vstack([np.zeros((1, 3)), np.cumsum(a, axis=0)[:-1] * 0.01])
-    previous = np.vstack([hand[:1], hand[:-1]])[:, :1]
-    touched = length // 2
-    obj = np.r_[np.zeros(touched), hand[touched:, 1] - hand[touched, 1]][:, None]
-    gripper = np.minimum(np.arange(length) / 20.0, 1.0)[:, None]
-    return a, np.hstack([hand, previous, obj, gripper])
-
-
 def test_unpaired_widths_lag_follows_the_delay():
-    a, s = _delta_commands()
+    a, s = delta_commands()
     assert metrics.compute_action_obs_lag(a, s, fps=50) == 1  # the command moves the hand into the next frame
     late = np.vstack([np.repeat(s[:1], 6, 0), s[:-6]])
     assert metrics.compute_action_obs_lag(a, late, fps=50) == 7
 
 
 def test_command_offset_recovers_a_constant_bias():
-    a, s = _delta_commands()
+    a, s = delta_commands()
     assert metrics.compute_command_offset(a, s, fps=50) < 0.05
     biased = a + 0.5 * a.std(axis=0)
     assert metrics.compute_command_offset(biased, s, fps=50) == pytest.approx(0.5, abs=0.1)
@@ -161,7 +146,7 @@ def test_command_offset_recovers_a_constant_bias():
 
 
 def test_unpaired_stuck_joint_ignores_rest_and_limits():
-    a, s = _delta_commands()
+    a, s = delta_commands()
     low, high = s.min(axis=0), s.max(axis=0)
     # The object at rest before it is touched and the gripper closed against its limit are no fault.
     assert metrics.compute_stuck_joint_fraction(a, s, low, high) == 0
