@@ -39,6 +39,22 @@ class Response:
     state_step: np.ndarray  # (steps, Ds) s[t + 1] - s[t]
 
 
+def fast_length(n: int) -> int:
+    """The smallest 2^a 3^b 5^c >= n: an FFT length pocketfft computes fast."""
+    best = 1 << max(0, (n - 1).bit_length())
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            m = p35
+            while m < n:
+                m *= 2
+            best = min(best, m)
+            p35 *= 3
+        p5 *= 5
+    return best
+
+
 def _zscore(x: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
     """Each episode's columns centred and scaled to unit variance; a constant column is 0."""
     centred = x - sg.mean(x, seg, n)[seg]
@@ -71,73 +87,79 @@ def command_response(action: np.ndarray, state: np.ndarray, seg: np.ndarray, n: 
                    np.zeros((n, da), dtype=bool), rows, starts, command, state_step)
     if not steps_seg.size:
         return out
-    longest = int(rows.max())
-    per_episode = 2 * da * ds * 2 * (longest + int(max_lag.max()) + 1) * 8
-    chunk = max(1, BLOCK_BYTES // max(1, per_episode))
-    for first in range(0, n, chunk):
-        ids = np.arange(first, min(n, first + chunk))
-        length = int(rows[ids].max(initial=0))
-        if length < MIN_FRAMES:
-            continue
-        k_max = int(max_lag[ids].max(initial=0))
-        n_fft = length + k_max + 1  # lags up to k_max without wrap-around
-        block_c = np.zeros((ids.size, 2 * da, length))
-        block_s = np.zeros((ids.size, ds, length))
-        lo, hi = starts[ids[0]], starts[ids[-1]] + rows[ids[-1]]
-        e = steps_seg[lo:hi] - ids[0]
-        r = np.arange(lo, hi) - starts[steps_seg[lo:hi]]
-        block_c[e, :, r], block_s[e, :, r] = z_command[lo:hi], z_state[lo:hi]
-        block_s *= moving[ids][:, :, None]
-        block_c *= np.tile(varied[ids], 2)[:, :, None]
-        fc = np.conj(np.fft.rfft(block_c, n_fft, axis=2))
-        fs = np.fft.rfft(block_s, n_fft, axis=2)
-        cross = np.fft.irfft(fc[:, :, None, :] * fs[:, None, :, :], n_fft, axis=3)[..., : k_max + 1]
-        # cross[e, c, s, k] = sum_t c[t] s[t+k] over t < rows - k; Pearson's r of the two windows it
-        # multiplies, each centred on its own mean (a window where both hold still is not a match).
-        k = np.arange(k_max + 1)
-        count = np.maximum(rows[ids][:, None] - k[None, :], 1).astype(np.float64)  # (E, K + 1)
-        last = np.maximum(rows[ids][:, None] - k[None, :] - 1, 0)  # the command window's last row
-        sum_c = np.take_along_axis(np.cumsum(block_c, axis=2), last[:, None, :], axis=2)
-        sq_c = np.take_along_axis(np.cumsum(block_c**2, axis=2), last[:, None, :], axis=2)
-        sum_s, sq_s = (x.sum(axis=2)[:, :, None] - np.concatenate(
-            [np.zeros((ids.size, ds, 1)), np.cumsum(x, axis=2)[:, :, :k_max]], axis=2)
-            for x in (block_s, block_s**2))  # the state window: rows k onwards
-        mean_c, mean_s = sum_c / count[:, None, :], sum_s / count[:, None, :]
-        var_c = np.maximum(sq_c - count[:, None, :] * mean_c**2, 0.0)
-        var_s = np.maximum(sq_s - count[:, None, :] * mean_s**2, 0.0)
-        covariance = cross - count[:, None, None, :] * mean_c[:, :, None, :] * mean_s[:, None, :, :]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            score = np.abs(covariance) / np.sqrt(var_c[:, :, None, :] * var_s[:, None, :, :])
-        score[score > 1.0 + 1e-9] = 0.0  # a window with (numerically) no variance
-        score[np.broadcast_to((k[None, :] > max_lag[ids][:, None])[:, None, None, :], score.shape)] = 0.0
-        score = np.nan_to_num(score, posinf=0.0)
-        peak_lag = score.argmax(axis=3)  # (E, 2da, ds)
-        peak = np.take_along_axis(score, peak_lag[..., None], axis=3)[..., 0]
-        # For each action dimension: the better of its two readings, then the best state dimension.
-        both = peak.reshape(ids.size, 2, da, ds)
-        reading = both.max(axis=3).argmax(axis=1)  # (E, da): 0 the action itself, 1 its step
-        chosen = np.take_along_axis(both, reading[:, None, :, None], axis=1)[:, 0]  # (E, da, ds)
-        best_state = chosen.argmax(axis=2)
-        best_r = np.take_along_axis(chosen, best_state[..., None], axis=2)[..., 0]
-        c_index = reading * da + np.arange(da)[None, :]
-        e_index = np.arange(ids.size)[:, None]
-        has = best_r > 0
-        strong = best_r >= STRONG
-        out.state_dim[ids] = np.where(has, best_state, -1)
-        out.pair_lag[ids] = peak_lag[e_index, c_index, best_state]
-        out.r[ids] = best_r
-        out.velocity[ids] = reading == 0
-        # The quickest closely followed response: a later one is a body the robot moves (the object
-        # it pushes answers the command too, a contact later).
-        pair_lag = out.pair_lag[ids]
-        out.lag[ids] = np.where(strong.any(axis=1), np.where(strong, pair_lag, np.iinfo(np.int64).max).min(axis=1),
-                                np.nan)
+    # Episodes are padded to an FFT length of their own (the smallest fast length holding the
+    # episode and its lags) and transformed with the others of that length: a value then depends on
+    # its episode's frames alone, never on which episodes share its chunk (the rounding would).
+    n_ffts = np.array([fast_length(int(r + m + 1)) for r, m in zip(rows, max_lag, strict=True)], dtype=np.int64)
+    for n_fft in np.unique(n_ffts[rows >= MIN_FRAMES]):
+        group = np.flatnonzero((n_ffts == n_fft) & (rows >= MIN_FRAMES))
+        chunk = max(1, BLOCK_BYTES // (2 * da * ds * 2 * int(n_fft) * 8))
+        for first in range(0, group.size, chunk):
+            _pair(group[first:first + chunk], int(n_fft), out, z_command, z_state, steps_seg, moving, varied, max_lag)
     finite = sg.reduce(np.minimum, (np.all(np.isfinite(action), axis=1)
                                     & np.all(np.isfinite(state), axis=1)).astype(float), seg, n, 1.0) > 0
     out.lag[(rows < MIN_FRAMES) | ~finite] = np.nan
     out.r[~finite] = 0.0
     out.state_dim[~finite] = -1
     return out
+
+
+def _pair(ids, n_fft, out, z_command, z_state, steps_seg, moving, varied, max_lag) -> None:
+    """Pair the episodes ``ids`` (one FFT length) into ``out``."""
+    rows, starts = out.rows, out.starts
+    da, ds = out.r.shape[1], z_state.shape[1]
+    k_max = int(max_lag[ids].max(initial=0))
+    block_c = np.zeros((ids.size, 2 * da, n_fft))
+    block_s = np.zeros((ids.size, ds, n_fft))
+    at = np.concatenate([np.arange(starts[i], starts[i] + rows[i]) for i in ids])
+    e = np.repeat(np.arange(ids.size), rows[ids])
+    r = at - starts[steps_seg[at]]
+    block_c[e, :, r], block_s[e, :, r] = z_command[at], z_state[at]
+    block_s *= moving[ids][:, :, None]
+    block_c *= np.tile(varied[ids], 2)[:, :, None]
+    fc = np.conj(np.fft.rfft(block_c, n_fft, axis=2))
+    fs = np.fft.rfft(block_s, n_fft, axis=2)
+    cross = np.fft.irfft(fc[:, :, None, :] * fs[:, None, :, :], n_fft, axis=3)[..., : k_max + 1]
+    # cross[e, c, s, k] = sum_t c[t] s[t+k] over t < rows - k; Pearson's r of the two windows it
+    # multiplies, each centred on its own mean (a window where both hold still is not a match).
+    k = np.arange(k_max + 1)
+    count = np.maximum(rows[ids][:, None] - k[None, :], 1).astype(np.float64)  # (E, K + 1)
+    last = np.maximum(rows[ids][:, None] - k[None, :] - 1, 0)  # the command window's last row
+    sum_c = np.take_along_axis(np.cumsum(block_c, axis=2), last[:, None, :], axis=2)
+    sq_c = np.take_along_axis(np.cumsum(block_c**2, axis=2), last[:, None, :], axis=2)
+    sum_s, sq_s = (x.sum(axis=2)[:, :, None] - np.concatenate(
+        [np.zeros((ids.size, ds, 1)), np.cumsum(x, axis=2)[:, :, :k_max]], axis=2)
+        for x in (block_s, block_s**2))  # the state window: rows k onwards
+    mean_c, mean_s = sum_c / count[:, None, :], sum_s / count[:, None, :]
+    var_c = np.maximum(sq_c - count[:, None, :] * mean_c**2, 0.0)
+    var_s = np.maximum(sq_s - count[:, None, :] * mean_s**2, 0.0)
+    covariance = cross - count[:, None, None, :] * mean_c[:, :, None, :] * mean_s[:, None, :, :]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        score = np.abs(covariance) / np.sqrt(var_c[:, :, None, :] * var_s[:, None, :, :])
+    score[score > 1.0 + 1e-9] = 0.0  # a window with (numerically) no variance
+    score[np.broadcast_to((k[None, :] > max_lag[ids][:, None])[:, None, None, :], score.shape)] = 0.0
+    score = np.nan_to_num(score, posinf=0.0)
+    peak_lag = score.argmax(axis=3)  # (E, 2da, ds)
+    peak = np.take_along_axis(score, peak_lag[..., None], axis=3)[..., 0]
+    # For each action dimension: the better of its two readings, then the best state dimension.
+    both = peak.reshape(ids.size, 2, da, ds)
+    reading = both.max(axis=3).argmax(axis=1)  # (E, da): 0 the action itself, 1 its step
+    chosen = np.take_along_axis(both, reading[:, None, :, None], axis=1)[:, 0]  # (E, da, ds)
+    best_state = chosen.argmax(axis=2)
+    best_r = np.take_along_axis(chosen, best_state[..., None], axis=2)[..., 0]
+    c_index = reading * da + np.arange(da)[None, :]
+    e_index = np.arange(ids.size)[:, None]
+    has = best_r > 0
+    strong = best_r >= STRONG
+    out.state_dim[ids] = np.where(has, best_state, -1)
+    out.pair_lag[ids] = peak_lag[e_index, c_index, best_state]
+    out.r[ids] = best_r
+    out.velocity[ids] = reading == 0
+    # The quickest closely followed response: a later one is a body the robot moves (the object
+    # it pushes answers the command too, a contact later).
+    pair_lag = out.pair_lag[ids]
+    out.lag[ids] = np.where(strong.any(axis=1), np.where(strong, pair_lag, np.iinfo(np.int64).max).min(axis=1),
+                            np.nan)
 
 
 def command_offsets(resp: Response) -> np.ndarray:
@@ -148,29 +170,27 @@ def command_offsets(resp: Response) -> np.ndarray:
     NaN where the pair is weak or a position target."""
     n, da = resp.r.shape
     out = np.full((n, da), np.nan)
-    rows, starts = resp.rows, resp.starts
     for j in range(da):
-        use = np.flatnonzero((resp.r[:, j] >= STRONG) & resp.velocity[:, j] & (resp.state_dim[:, j] >= 0))
+        k = resp.pair_lag[:, j]
+        use = np.flatnonzero((resp.r[:, j] >= STRONG) & resp.velocity[:, j] & (resp.state_dim[:, j] >= 0)
+                             & (resp.rows - k >= MIN_FRAMES))
         if not use.size:
             continue
-        k = resp.pair_lag[use, j]
-        length = rows[use] - k
-        width = int(length.max(initial=0))
-        if width < 2:
-            continue
-        t = np.arange(width)[None, :]
-        valid = t < length[:, None]
-        x_at = np.where(valid, starts[use][:, None] + t, 0)
-        x = np.where(valid, resp.command[x_at, j], 0.0)
-        y = np.where(valid, resp.state_step[np.where(valid, x_at + k[:, None], 0), resp.state_dim[use, j][:, None]],
-                     0.0)
-        count = valid.sum(axis=1)
-        mx, my = x.sum(axis=1) / count, y.sum(axis=1) / count
-        dx = np.where(valid, x - mx[:, None], 0.0)
-        var = (dx**2).sum(axis=1) / count
+        # The command and the state step it answers, k steps on, every used episode's pairs end to
+        # end: sums by reduceat, each episode's over its own rows (no padding whose length would
+        # change the rounding with the episodes beside it).
+        length = resp.rows[use] - k[use]
+        bounds = np.r_[0, np.cumsum(length)[:-1]]
+        seg = np.repeat(np.arange(use.size), length)
+        at = resp.starts[use][seg] + np.arange(length.sum()) - bounds[seg]
+        x = resp.command[at, j]
+        y = resp.state_step[at + k[use][seg], resp.state_dim[use, j][seg]]
+        mx = np.add.reduceat(x, bounds) / length
+        my = np.add.reduceat(y, bounds) / length
+        dx = x - mx[seg]
+        var = np.add.reduceat(dx**2, bounds) / length
         with np.errstate(invalid="ignore", divide="ignore"):
-            beta = (dx * (y - my[:, None])).sum(axis=1) / count / var
+            beta = np.add.reduceat(dx * (y - my[seg]), bounds) / length / var
             alpha = my - beta * mx
-            out[use, j] = np.where((var > 0) & (beta != 0) & (length >= MIN_FRAMES), -alpha / beta / np.sqrt(var),
-                                   np.nan)
+            out[use, j] = np.where((var > 0) & (beta != 0), -alpha / beta / np.sqrt(var), np.nan)
     return out

@@ -5,7 +5,7 @@ import numpy as np
 from calibra.metrics import segments as sg
 from calibra.metrics.define import metric
 from calibra.metrics.frames import Frames, Options
-from calibra.metrics.response import MAX_LAG_S
+from calibra.metrics.response import MAX_LAG_S, fast_length
 
 
 @metric(
@@ -56,7 +56,7 @@ def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
         if length < 2:
             continue
         # Lags up to K need padding to length + K only (no wrap-around below K), not 2 * length.
-        n_fft = _fast_length(length + int(max_lag[ids].max(initial=0)) + 1)
+        n_fft = fast_length(length + int(max_lag[ids].max(initial=0)) + 1)
         # (episode, dimension, frame): the FFT runs along contiguous memory.
         block_a = np.zeros((ids.size, width, length))
         block_s = np.zeros((ids.size, width, length))
@@ -75,22 +75,6 @@ def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
                                     & np.all(np.isfinite(f.state), axis=1)).astype(float), seg, n, 1.0) > 0
     best_lag[(sg.counts(seg, n) < 8) | ~finite | ~usable.any(axis=1)] = np.nan
     return best_lag
-
-
-def _fast_length(n: int) -> int:
-    """The smallest 2^a 3^b 5^c >= n: an FFT length pocketfft computes fast."""
-    best = 1 << max(0, (n - 1).bit_length())
-    p5 = 1
-    while p5 < best:
-        p35 = p5
-        while p35 < best:
-            m = p35
-            while m < n:
-                m *= 2
-            best = min(best, m)
-            p35 *= 3
-        p5 *= 5
-    return best
 
 
 def compute_action_obs_lag(action, state, fps: float) -> float:

@@ -153,3 +153,23 @@ def test_unpaired_stuck_joint_ignores_rest_and_limits():
     stuck = s.copy()
     stuck[180:, 0] = stuck[180, 0]
     assert metrics.compute_stuck_joint_fraction(a, stuck, low, high) == pytest.approx(0.4, abs=0.05)
+
+
+def test_unpaired_values_do_not_depend_on_the_episodes_beside_them():
+    """Ray and the embedded engine cut episodes into different chunks: each episode's pairing and
+    offset must be the same, bit for bit, whichever episodes share its chunk."""
+    from calibra.metrics.response import command_offsets, command_response
+
+    episodes = [delta_commands(length=length, seed=i) for i, length in enumerate((300, 120, 257, 64))]
+
+    def run(subset):
+        a = np.vstack([episodes[i][0] for i in subset])
+        s = np.vstack([episodes[i][1] for i in subset])
+        seg = np.repeat(np.arange(len(subset)), [len(episodes[i][0]) for i in subset])
+        resp = command_response(a, s, seg, len(subset), 50.0)
+        return resp.lag, resp.r, command_offsets(resp)
+
+    together = run([0, 1, 2, 3])
+    apart = [np.concatenate(x) for x in zip(run([0, 1]), run([2, 3]), strict=True)]
+    for whole, parts in zip(together, apart, strict=True):
+        assert np.array_equal(whole, parts, equal_nan=True)
