@@ -55,13 +55,20 @@ def test_transfer_between_embodiments(source, target, levels):
 SWEEP = experiment("sim2real_sweep")
 
 
+@pytest.fixture(scope="module")
+def sweep_scratch(tmp_path_factory):
+    """One scratch folder and workspace for every sweep: each dataset's LeRobot baseline is exported
+    and landed once, not once per sweep (the corrupted copies are named by dataset and sweep)."""
+    return tmp_path_factory.mktemp("sim2real_sweep")
+
+
 @pytest.mark.parametrize("dataset", [f"{FRANKA}/dataset.hdf5", "lerobot_v30_piper_act_grape"])
 @pytest.mark.parametrize("sweep", list(SWEEP.SWEEPS))
-def test_the_gap_grows_with_the_severity(dataset, sweep, tmp_path):
+def test_the_gap_grows_with_the_severity(dataset, sweep, sweep_scratch):
     source = Path(shared_path(dataset))
-    base = SWEEP.baseline(source, tmp_path, tmp_path / "ws")
+    base = SWEEP.baseline(source, sweep_scratch, sweep_scratch / "ws")
     levels = SWEEP.SWEEPS[sweep][1][::2] + SWEEP.SWEEPS[sweep][1][-1:]  # three of the four severities
-    result = SWEEP.sweep(base, sweep, tmp_path, tmp_path / "ws", levels=levels)
+    result = SWEEP.sweep(base, sweep, sweep_scratch, sweep_scratch / "ws", levels=levels)
     gaps = [100 - p["pai"] for p in result["points"]]
     assert gaps == sorted(gaps) and gaps[-1] > gaps[0], gaps
     assert result["moved_most"] == result["meant"], result["drops"]
