@@ -88,6 +88,8 @@ class Session:
         finally:
             ds.close()  # before the next landing replaces the catalog (DuckDB keeps one per path)
         self.seen.update((f, k) for _, f, k in rows)
+        if fresh:  # the recorder's silence counts from the first look's end, not from before its landing
+            self.last_episode_at = time.monotonic()
         if fresh and not o.from_start:
             counts = {v: sum(1 for x in verdicts if x["verdict"] == v) for v in ("PASS", "WARN", "FAIL")}
             self.emit("started", {"path": str(self.root), "existing": len(new), "existing_verdicts": counts})

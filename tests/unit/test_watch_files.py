@@ -152,3 +152,27 @@ def test_a_read_error_with_nothing_changed_is_raised(tmp_path, monkeypatch):
     monkeypatch.setattr(Session, "_verdicts", broken)
     with pytest.raises(duckdb.Error):
         session.step()
+
+
+def test_a_slow_first_look_is_not_the_recorder_falling_silent(tmp_path, monkeypatch):
+    # The recorder's silence counts from the end of the first landing: one that took longer than
+    # --stale-after (a busy CI machine) said "stale" right after "started".
+    from calibra.watch import session as session_module
+
+    eps = simulate_dataset(1, 60, 4, 30.0, seed=4, defects={})
+    root = tmp_path / "rec"
+    writer = LeRobotV21Writer(root, 30.0, 4)
+    writer.add(eps[0])
+    events = []
+    session = Session(root, WatchOptions(workspace=str(tmp_path / "ws"), settle_s=0.0, poll_s=0.05,
+                                         stale_after_s=0.5), lambda kind, data: events.append((kind, data)))
+    opened = session_module.open_dataset
+
+    def slow(*args, **kwargs):
+        time.sleep(0.8)
+        return opened(*args, **kwargs)
+
+    monkeypatch.setattr(session_module, "open_dataset", slow)
+    session.step()
+    session.step()
+    assert [kind for kind, _ in events] == ["started"]
