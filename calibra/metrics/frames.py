@@ -72,7 +72,7 @@ class Frames:
     def response(self) -> Response:
         """How the state follows the command, action dimension by state dimension
         (:mod:`calibra.metrics.response`); for action and state of different widths."""
-        return command_response(self.action, self.state, self.seg, self.n, self.options.fps)
+        return command_response(self.actions, self.states, self.options.fps)
 
     @property
     def action_velocity(self) -> Batch:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from calibra.metrics import segments as sg
+from calibra.metrics.segments import Batch
 
 MAX_LAG_S = 1.0
 STRONG = 0.8  # a pair correlating this closely is a command and its response, not a coincidence
@@ -63,14 +64,14 @@ def _zscore(x: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
         return np.nan_to_num(centred / np.where(std > 0, std, np.inf)[seg])  # NaN rows: their episode is dropped
 
 
-def command_response(action: np.ndarray, state: np.ndarray, seg: np.ndarray, n: int, fps: float) -> Response:
-    """Each episode's pairing of action to state dimensions, by FFT cross-correlation over blocks
-    of episodes padded to a common length (a value depends on its episode's frames alone)."""
-    same = seg[1:] == seg[:-1]
-    steps_seg = seg[1:][same]
-    command = sg.rows(action[1:], same)
-    action_step = sg.rows(action[1:] - action[:-1], same)
-    state_step = sg.rows(state[1:] - state[:-1], same)
+def command_response(actions: Batch, states: Batch, fps: float) -> Response:
+    """Each episode's pairing of action to state dimensions, by FFT cross-correlation (each
+    episode at an FFT length of its own: a value depends on its episode's frames alone). Takes the
+    Frames' batches, whose steps the other metrics of the chunk share."""
+    action, state, seg, n = actions.x, states.x, actions.seg, actions.n
+    action_step, steps_seg = actions.steps
+    state_step, _ = states.steps
+    command = sg.rows(action[1:], seg[1:] == seg[:-1])
     da, ds = action.shape[1], state.shape[1]
     # Rows 0..da-1 of the command block are the action itself, da..2da-1 its step.
     z_command = np.hstack([_zscore(command, steps_seg, n), _zscore(action_step, steps_seg, n)])
@@ -151,13 +152,13 @@ def _pair(ids, n_fft, out, z_command, z_state, steps_seg, moving, varied, max_la
     e_index = np.arange(ids.size)[:, None]
     has = best_r > 0
     strong = best_r >= STRONG
+    pair_lag = peak_lag[e_index, c_index, best_state]
     out.state_dim[ids] = np.where(has, best_state, -1)
-    out.pair_lag[ids] = peak_lag[e_index, c_index, best_state]
+    out.pair_lag[ids] = pair_lag
     out.r[ids] = best_r
     out.velocity[ids] = reading == 0
     # The quickest closely followed response: a later one is a body the robot moves (the object
     # it pushes answers the command too, a contact later).
-    pair_lag = out.pair_lag[ids]
     out.lag[ids] = np.where(strong.any(axis=1), np.where(strong, pair_lag, np.iinfo(np.int64).max).min(axis=1),
                             np.nan)
 

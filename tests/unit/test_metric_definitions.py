@@ -158,7 +158,7 @@ def test_unpaired_stuck_joint_ignores_rest_and_limits():
 def test_unpaired_values_do_not_depend_on_the_episodes_beside_them():
     """Ray and the embedded engine cut episodes into different chunks: each episode's pairing and
     offset must be the same, bit for bit, whichever episodes share its chunk."""
-    from calibra.metrics.response import command_offsets, command_response
+    from calibra.metrics.response import command_offsets
 
     episodes = [delta_commands(length=length, seed=i) for i, length in enumerate((300, 120, 257, 64))]
 
@@ -166,7 +166,7 @@ def test_unpaired_values_do_not_depend_on_the_episodes_beside_them():
         a = np.vstack([episodes[i][0] for i in subset])
         s = np.vstack([episodes[i][1] for i in subset])
         seg = np.repeat(np.arange(len(subset)), [len(episodes[i][0]) for i in subset])
-        resp = command_response(a, s, seg, len(subset), 50.0)
+        resp = Frames(np.arange(len(seg), dtype=np.float64), a, s, seg, len(subset), Options(fps=50.0)).response
         return resp.lag, resp.r, command_offsets(resp)
 
     together = run([0, 1, 2, 3])
