@@ -175,23 +175,20 @@ def summarise(rows: list[dict], calibrated, cal_intervals) -> dict:
             np.abs(_loo_linear(x, y) - y))), 3) if len(rows) > 2 else None}
     # Within one task (the figure to beat is within one dataset's corruption severities): the clean
     # condition and calibra corrupt's defects, then every condition of the task.
+    tasks = sorted({r["task"] for r in rows})
     for label, kinds in (("corrupt_severities", ("clean", *CORRUPT)), ("all_conditions", None)):
+        of_task = {task: [r for r in rows if r["task"] == task and (kinds is None or r["defect"] in kinds)]
+                   for task in tasks}
         for which, key in (("uncalibrated", "predicted"), ("calibrated", "predicted_calibrated")):
-            by_task = {}
-            for task in sorted({r["task"] for r in rows}):
-                mine = [r for r in rows if r["task"] == task and (kinds is None or r["defect"] in kinds)]
-                if len(mine) > 2 and all(r.get(key) is not None for r in mine):
-                    by_task[task] = _spearman(np.array([r[key] for r in mine]), np.array([r["measured"] for r in mine]))
-            out[f"spearman_within_task_{label}_{which}"] = by_task
+            out[f"spearman_within_task_{label}_{which}"] = {
+                task: _spearman(np.array([r[key] for r in mine]), np.array([r["measured"] for r in mine]))
+                for task, mine in of_task.items() if len(mine) > 2 and all(r.get(key) is not None for r in mine)}
         # The ceiling any predictor meets on these conditions: how well one seed's measured rates
         # rank the mean of the other seeds' (the measurement's own noise, 20 rollouts a seed).
-        ceiling = {}
-        for task in sorted({r["task"] for r in rows}):
-            mine = [r for r in rows if r["task"] == task and (kinds is None or r["defect"] in kinds)]
-            if len(mine) > 2 and all(len(r["measured_by_seed"]) > 1 for r in mine):
-                ceiling[task] = _spearman(np.array([r["measured_by_seed"][0] for r in mine]),
-                                          np.array([np.mean(r["measured_by_seed"][1:]) for r in mine]))
-        out[f"spearman_within_task_{label}_one_seed_against_the_others"] = ceiling
+        out[f"spearman_within_task_{label}_one_seed_against_the_others"] = {
+            task: _spearman(np.array([r["measured_by_seed"][0] for r in mine]),
+                            np.array([np.mean(r["measured_by_seed"][1:]) for r in mine]))
+            for task, mine in of_task.items() if len(mine) > 2 and all(len(r["measured_by_seed"]) > 1 for r in mine)}
     return out
 
 

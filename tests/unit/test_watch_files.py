@@ -105,14 +105,16 @@ def test_a_stream_that_repeats_an_episode_number_is_bad_input(tmp_path):
         rec.feed('{"episode": 0, "t": 0.0, "action": [0.1, 0.2], "state": [0.1, 0.2]}')
 
 
-def _two_episode_session(tmp_path, events):
-    eps = simulate_dataset(2, 60, 4, 30.0, seed=3, defects={})
+def _recorded_session(tmp_path, events, n_episodes=2, **options):
+    """A recording of ``n_episodes`` already written, and a Session on it that judges them all
+    (``options`` override the WatchOptions)."""
+    eps = simulate_dataset(n_episodes, 60, 4, 30.0, seed=3, defects={})
     root = tmp_path / "rec"
     writer = LeRobotV21Writer(root, 30.0, 4)
     for ep in eps:
         writer.add(ep)
-    options = WatchOptions(workspace=str(tmp_path / "ws"), settle_s=0.0, poll_s=0.05, stale_after_s=None,
-                           from_start=True)
+    options = WatchOptions(**{"workspace": str(tmp_path / "ws"), "settle_s": 0.0, "poll_s": 0.05,
+                              "stale_after_s": None, "from_start": True, **options})
     return root, Session(root, options, lambda kind, data: events.append((kind, data)))
 
 
@@ -122,7 +124,7 @@ def test_a_file_replaced_while_it_is_read_is_judged_again(tmp_path, monkeypatch)
     import duckdb
 
     events, calls = [], []
-    root, session = _two_episode_session(tmp_path, events)
+    root, session = _recorded_session(tmp_path, events)
     judge = Session._verdicts
 
     def racing(self, fresh):
@@ -144,7 +146,7 @@ def test_a_file_replaced_while_it_is_read_is_judged_again(tmp_path, monkeypatch)
 def test_a_read_error_with_nothing_changed_is_raised(tmp_path, monkeypatch):
     import duckdb
 
-    root, session = _two_episode_session(tmp_path, [])
+    root, session = _recorded_session(tmp_path, [])
 
     def broken(self, fresh):
         raise duckdb.Error("don't know what type: ")
@@ -159,13 +161,8 @@ def test_a_slow_first_look_is_not_the_recorder_falling_silent(tmp_path, monkeypa
     # --stale-after (a busy CI machine) said "stale" right after "started".
     from calibra.watch import session as session_module
 
-    eps = simulate_dataset(1, 60, 4, 30.0, seed=4, defects={})
-    root = tmp_path / "rec"
-    writer = LeRobotV21Writer(root, 30.0, 4)
-    writer.add(eps[0])
     events = []
-    session = Session(root, WatchOptions(workspace=str(tmp_path / "ws"), settle_s=0.0, poll_s=0.05,
-                                         stale_after_s=0.5), lambda kind, data: events.append((kind, data)))
+    _, session = _recorded_session(tmp_path, events, n_episodes=1, stale_after_s=0.5, from_start=False)
     opened = session_module.open_dataset
 
     def slow(*args, **kwargs):
