@@ -68,7 +68,7 @@ class Dataset:
 
         Args:
             outlier_limit: how many outlier rows to return.
-            policy: act, diffusion, gr00t or pi0: also list episodes shorter than its action chunk.
+            policy: act, diffusion, gr00t, pi0 or bc: also list episodes shorter than its action chunk.
         """
         return audit_report.audit(self._cat, outlier_limit, policy)
 
@@ -99,7 +99,7 @@ class Dataset:
 
         Args:
             reference: a reference profile's name or the profile: also warn where this dataset is worse.
-            policy: act, diffusion, gr00t or pi0: apply that family's thresholds.
+            policy: act, diffusion, gr00t, pi0 or bc: apply that family's thresholds.
             control_mode: position or velocity (default: the reference's, else position).
             strict: warnings count as failures.
         """

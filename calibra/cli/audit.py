@@ -8,7 +8,7 @@ import typer
 
 from calibra.cli import common
 from calibra.engine import workspace as ws
-from calibra.reports.audit import POLICY_CHUNKS
+from calibra.policies import POLICY_CHUNKS, POLICY_NAMES
 
 
 @common.handle_errors
@@ -18,7 +18,7 @@ def audit(
     json_out: common.JsonFlag = False,
     outliers: Annotated[int, typer.Option(help="How many outlier rows to show.")] = 25,
     policy: Annotated[str | None, typer.Option(
-        help="act, diffusion, gr00t or pi0: list episodes shorter than its action chunk.")] = None,
+        help=f"{POLICY_NAMES}: list episodes shorter than its action chunk.")] = None,
     gripper_dims: common.GripperDims = None,
     sigma_limit: common.SigmaLimit = None,
     html_out: Annotated[Path | None, typer.Option(

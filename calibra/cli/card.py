@@ -9,6 +9,7 @@ from calibra.adapters import hub
 from calibra.cli import common
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.policies import POLICY_NAMES
 from calibra.reports import references
 from calibra.reports.audit import check_policy
 from calibra.reports.card import replace_card
@@ -25,7 +26,7 @@ def card(
     repo_id: Annotated[str | None, typer.Option(
         "--repo-id", help="The Hub dataset to push to (default: DATASET when it is a Hub ID).")] = None,
     reference: common.Reference = None,
-    policy: Annotated[str | None, typer.Option(help="act, diffusion, gr00t or pi0: that family's thresholds.")] = None,
+    policy: Annotated[str | None, typer.Option(help=f"{POLICY_NAMES}: that family's thresholds.")] = None,
     control_mode: Annotated[str | None, typer.Option("--control-mode", help="position or velocity.")] = None,
     json_out: common.JsonFlag = False,
     src: common.SourceArgs | None = None,

@@ -5,6 +5,7 @@ from typing import Annotated
 import typer
 
 from calibra.cli import common
+from calibra.policies import POLICY_NAMES
 from calibra.reports import references
 from calibra.reports.audit import check_policy
 from calibra.reports.profile import check_control_mode
@@ -36,7 +37,7 @@ def print_certificate(console, result: dict) -> None:
 def certify(
     dataset: common.Source,
     reference: common.Reference = None,
-    policy: Annotated[str | None, typer.Option(help="act, diffusion, gr00t or pi0: that family's thresholds.")] = None,
+    policy: Annotated[str | None, typer.Option(help=f"{POLICY_NAMES}: that family's thresholds.")] = None,
     control_mode: Annotated[str | None, typer.Option(
         "--control-mode", help="position or velocity (default: the reference's, else position).")] = None,
     strict: Annotated[bool, typer.Option("--strict", help="Warnings count as failures.")] = False,

@@ -6,6 +6,7 @@ import typer
 
 from calibra.cli import common, render
 from calibra.exit_codes import ExitCode
+from calibra.policies import POLICY_NAMES
 from calibra.reports import references
 from calibra.reports.audit import check_policy
 
@@ -41,7 +42,7 @@ def print_prediction(console, r: dict) -> None:
 @common.dataset_options()
 def predict(
     dataset: common.Source,
-    policy: Annotated[str | None, typer.Option(help="act, diffusion, gr00t or pi0: that family's weights.")] = None,
+    policy: Annotated[str | None, typer.Option(help=f"{POLICY_NAMES}: that family's weights.")] = None,
     reference: common.Reference = None,
     record_outcome: Annotated[float | None, typer.Option(
         "--record-outcome", help="Store the success rate (0-1) measured after training on this dataset.")] = None,

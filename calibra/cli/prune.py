@@ -12,6 +12,7 @@ from calibra.coreset.prune import DEFAULT_ENTROPY_WEIGHT, STRATEGIES, check_opti
 from calibra.coreset.quality import Thresholds
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.policies import POLICY_NAMES
 from calibra.reports.audit import check_policy
 
 _T = Thresholds()
@@ -57,7 +58,7 @@ def prune(
     min_length: Annotated[int | None, typer.Option(
         help="Stage 1: fewest frames (default: half the median episode).")] = None,
     policy: Annotated[str | None, typer.Option(
-        help="act, diffusion, gr00t or pi0: weight the diversity strategy by action entropy.")] = None,
+        help=f"{POLICY_NAMES}: weight the diversity strategy by action entropy.")] = None,
     entropy_weight: Annotated[float, typer.Option(
         help="With --policy: the entropy's weight.")] = DEFAULT_ENTROPY_WEIGHT,
     keep_failed: Annotated[bool, typer.Option(

@@ -11,6 +11,7 @@ import typer
 from calibra.cli import common
 from calibra.errors import BadInput
 from calibra.exit_codes import ExitCode
+from calibra.policies import POLICY_NAMES
 from calibra.reports.audit import check_policy
 from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S
 from calibra.reports.jsonable import to_json
@@ -148,7 +149,7 @@ def watch(
     stop_after: Annotated[int | None, typer.Option("--stop-after", min=1, help="Stop after this many "
                                                                                "verdicts.")] = None,
     timeout: Annotated[str | None, typer.Option("--timeout", help="Stop after this long (30s, 10m).")] = None,
-    policy: Annotated[str | None, typer.Option(help="act, diffusion, gr00t or pi0: that family's "
+    policy: Annotated[str | None, typer.Option(help=f"{POLICY_NAMES}: that family's "
                                                     "thresholds.")] = None,
     control_mode: Annotated[str | None, typer.Option("--control-mode", help="position or velocity.")] = None,
     tolerance_s: Annotated[float, typer.Option("--tolerance-s", min=0.0, help="LeRobot's timestamp tolerance: "

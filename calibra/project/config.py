@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from calibra.errors import BadInput
+from calibra.policies import POLICIES, POLICY_NAMES
 
 PROJECT_FILES = ("calibra.yml", "calibra_project.yml")
 SEVERITIES = ("warn", "error")
@@ -27,13 +28,12 @@ PROJECT_KEYS = {
 DATASET_KEYS = {
     "source": "a LeRobot folder, a Hub ID, an HDF5 file or folder, a TFDS folder, or MCAP bags (required)",
     "reference": "a reference profile's name (`calibra references`): `reference.p90` and the others read it",
-    "policy": "act, diffusion, gr00t or pi0: certify with that family's thresholds",
+    "policy": f"{POLICY_NAMES}: certify with that family's thresholds",
     "control_mode": "position or velocity",
     "checks": "checks for this dataset only, after the project's",
     "options": f"how to read the source: {', '.join(DATASET_OPTIONS)}",
 }
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-POLICIES = ("act", "diffusion", "gr00t", "pi0")
 CONTROL_MODES = ("position", "velocity")
 
 

@@ -6,13 +6,10 @@ import math
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.errors import BadInput
+from calibra.policies import POLICY_CHUNKS
 from calibra.reports.query import run_sql
 
 OUTLIER_LIMIT = 25
-# Action chunk (frames predicted per inference) of each policy family: a shorter episode cannot
-# fill one chunk. ACT (Zhao et al. 2023) 100; Diffusion Policy (Chi et al. 2023) horizon 16;
-# GR00T N1 and pi0 action horizons 16 and 50.
-POLICY_CHUNKS = {"act": 100, "diffusion": 16, "gr00t": 16, "pi0": 50}
 
 
 def check_policy(policy: str | None) -> str | None:

@@ -28,7 +28,7 @@ from calibra.reports.tables import read_csv
 WEIGHTS_CSV = "reports/predict_weights.csv"
 HEURISTIC_VERSION = "heuristic-1"
 CEILING = 0.9  # the success rate a policy reaches on data without any defect the features see
-EPISODES_NEEDED = {"act": 50, "diffusion": 100, "gr00t": 30, "pi0": 30, None: 50}
+EPISODES_NEEDED = {"act": 50, "diffusion": 100, "gr00t": 30, "pi0": 30, "bc": 50, None: 50}
 LEVELS = ((0.75, "GOOD"), (0.5, "FAIR"), (0.25, "POOR"), (0.0, "CRITICAL"))
 HALF_WIDTH = 0.2  # the uncalibrated heuristic's interval: it has not seen a single outcome
 PRIOR_DISTANCE = 0.15  # the heuristic counts as an outcome this far away when outcomes are blended in

@@ -81,24 +81,28 @@ def build(kind: str, severity, clean_root: Path, demos: list, failed: list, out:
     return out
 
 
-def measure(root: Path, workspace: Path, task: str, seeds: int, rollouts: int, hidden, epochs: int) -> dict:
-    """calibra's prediction of the dataset, and the success rate of BC policies trained on it."""
+def measure(root: Path, workspace: Path, task: str, seeds: list[int], rollouts: int, hidden, epochs: int,
+            policy: str | None) -> dict:
+    """calibra's prediction of the dataset (for ``policy``'s family, and for no family), and the
+    success rate of BC policies trained on it."""
     import _bc
     import _metaworld
 
     import calibra
 
     with calibra.open(str(root), workspace=workspace) as ds:
-        prediction = ds.predict()
+        prediction = ds.predict(policy=policy)
+        unnamed = ds.predict() if policy is not None else prediction
         frames = ds.sql("SELECT state, action FROM steps ORDER BY episode_index, frame_index")
         lengths = ds.sql("SELECT n_frames FROM episodes")["n_frames"].to_numpy()
     states = np.array(frames["state"].to_list(), dtype=np.float64)
     actions = np.array(frames["action"].to_list(), dtype=np.float64)
     rates = []
-    for seed in range(seeds):
+    for seed in seeds:
         act = _bc.train(states, actions, seed, hidden, epochs)
         rates.append(_metaworld.rollouts(task, act, rollouts, seed))
     return {"predicted": prediction["predicted"], "interval": prediction["interval"],
+            "predicted_without_family": unnamed["predicted"],
             "features": prediction["features"], "top_penalties": [p["feature"] for p in prediction["penalties"][:3]],
             "penalised_values": {p["feature"]: p["value"] for p in prediction["penalties"]},
             "n_episodes": int(len(lengths)), "mean_length": float(lengths.mean()), "measured_by_seed": rates,
@@ -123,7 +127,8 @@ def _loo_linear(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return out
 
 
-def leave_one_type_out(rows: list[dict]) -> tuple[list[float | None], list[list[float] | None], str | None]:
+def leave_one_type_out(rows: list[dict], policy: str | None) -> tuple[list[float | None], list[list[float] | None],
+                                                                     str | None]:
     """Each condition predicted after calibrate fitted on the other defect types' outcomes (a clean
     condition: on every other condition)."""
     from calibra.project import outcomes as outcome_store
@@ -144,12 +149,12 @@ def leave_one_type_out(rows: list[dict]) -> tuple[list[float | None], list[list[
         try:
             for r in others:
                 outcome_store.record(home, {"dataset": r["name"], "source": r["name"], "fingerprint": None,
-                                            "policy": None, "measured": r["measured"], "predicted": r["predicted"],
+                                            "policy": policy, "measured": r["measured"], "predicted": r["predicted"],
                                             "predictor_version": "heuristic-1", "features": r["features"],
                                             "note": "closed loop"})
-            calibrate(home)
+            calibrate(home, policy)
             for i in held:
-                e = estimate(rows[i]["features"], home, None)
+                e = estimate(rows[i]["features"], home, policy)
                 predicted[i], intervals[i] = e["predicted"], e["interval"]
         finally:
             shutil.rmtree(home, ignore_errors=True)
@@ -163,6 +168,10 @@ def summarise(rows: list[dict], calibrated, cal_intervals) -> dict:
     out = {"n_conditions": len(rows),
            "uncalibrated": {"spearman": _spearman(p, y), "mae": round(float(np.mean(np.abs(p - y))), 3),
                             "inside_interval": round(float(np.mean(inside)), 3)}}
+    if all(r.get("predicted_without_family") is not None for r in rows):
+        q = np.array([r["predicted_without_family"] for r in rows])
+        out["uncalibrated_without_family"] = {"spearman": _spearman(q, y),
+                                              "mae": round(float(np.mean(np.abs(q - y))), 3)}
     if all(c is not None for c in calibrated):
         c = np.array(calibrated)
         inside_c = [lo <= m <= hi for (lo, hi), m in zip(cal_intervals, y, strict=True)]
@@ -179,10 +188,12 @@ def summarise(rows: list[dict], calibrated, cal_intervals) -> dict:
     for label, kinds in (("corrupt_severities", ("clean", *CORRUPT)), ("all_conditions", None)):
         of_task = {task: [r for r in rows if r["task"] == task and (kinds is None or r["defect"] in kinds)]
                    for task in tasks}
-        for which, key in (("uncalibrated", "predicted"), ("calibrated", "predicted_calibrated")):
-            out[f"spearman_within_task_{label}_{which}"] = {
-                task: _spearman(np.array([r[key] for r in mine]), np.array([r["measured"] for r in mine]))
-                for task, mine in of_task.items() if len(mine) > 2 and all(r.get(key) is not None for r in mine)}
+        for which, key in (("uncalibrated", "predicted"), ("calibrated", "predicted_calibrated"),
+                           ("uncalibrated_without_family", "predicted_without_family")):
+            found = {task: _spearman(np.array([r[key] for r in mine]), np.array([r["measured"] for r in mine]))
+                     for task, mine in of_task.items() if len(mine) > 2 and all(r.get(key) is not None for r in mine)}
+            if found:
+                out[f"spearman_within_task_{label}_{which}"] = found
         # The ceiling any predictor meets on these conditions: how well one seed's measured rates
         # rank the mean of the other seeds' (the measurement's own noise, 20 rollouts a seed).
         out[f"spearman_within_task_{label}_one_seed_against_the_others"] = {
@@ -225,6 +236,10 @@ def main() -> None:
     ap.add_argument("--demos", type=int, default=40)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--rollouts", type=int, default=20)
+    ap.add_argument("--policy", default="bc", help="the family calibra predicts for (default bc: single-step "
+                                                    "behaviour cloning, the policy this sweep trains); 'none' for none")
+    ap.add_argument("--seed", type=int, default=0, help="first seed: the demonstrations, training and rollouts all "
+                                                        "draw from it, so another value is a fresh sweep")
     ap.add_argument("--out", type=Path, help="also write the JSON here (and the PNG beside it)")
     ap.add_argument("--from-json", type=Path, help="redo the calibration, summary and PNG of a saved run's "
                                                    "measurements (no simulation)")
@@ -232,7 +247,9 @@ def main() -> None:
     if args.from_json:  # the measurements kept; the calibration and everything after it done again
         report = json.loads(args.from_json.read_text())
         rows = report["conditions"]
-        calibrated, cal_intervals, report["calibration_skipped"] = leave_one_type_out(rows)
+        policy = report["params"].get("policy")  # runs before --policy predicted for no family
+        policy = None if policy in (None, "none") else policy
+        calibrated, cal_intervals, report["calibration_skipped"] = leave_one_type_out(rows, policy)
         for r, c, ci in zip(rows, calibrated, cal_intervals, strict=True):
             r["predicted_calibrated"], r["interval_calibrated"] = c, ci
         report["summary"] = summarise(rows, calibrated, cal_intervals)
@@ -241,6 +258,7 @@ def main() -> None:
         return
     import _metaworld
 
+    policy = None if args.policy == "none" else args.policy
     tasks = args.tasks or (TASKS[:1] if args.quick else TASKS)
     demos_n, seeds, rollouts = (12, 1, 5) if args.quick else (args.demos, args.seeds, args.rollouts)
     hidden, epochs = ((64, 64), 60) if args.quick else ((128, 128), 100)
@@ -252,8 +270,8 @@ def main() -> None:
         for task in tasks:
             from calibra.synth.lerobot_writer import LeRobotV21Writer
 
-            demos = _metaworld.record(task, demos_n, seed=0)
-            failed = _metaworld.record(task, demos_n, seed=1, failed=True)
+            demos = _metaworld.record(task, demos_n, seed=args.seed)
+            failed = _metaworld.record(task, demos_n, seed=args.seed + 1, failed=True)
             clean = scratch / f"{task}-clean"
             writer = LeRobotV21Writer(clean, _metaworld.FPS, demos[0].action.shape[1],
                                       state_dim=demos[0].state.shape[1], robot_type="metaworld_sawyer")
@@ -265,12 +283,13 @@ def main() -> None:
                 root = build(kind, severity, clean, demos, failed, scratch / name.replace(":", "-"), workspace)
                 took = time.perf_counter()
                 row = {"name": name, "task": task, "defect": kind, "severity": severity,
-                       **measure(root, workspace, task, seeds, rollouts, hidden, epochs)}
+                       **measure(root, workspace, task, list(range(args.seed, args.seed + seeds)), rollouts,
+                                 hidden, epochs, policy)}
                 row["seconds"] = round(time.perf_counter() - took, 1)
                 rows.append(row)
                 print(f"{name}: predicted {row['predicted']:.2f}, measured {row['measured']:.2f} "
                       f"({row['seconds']} s)", file=sys.stderr, flush=True)
-        calibrated, cal_intervals, why_not = leave_one_type_out(rows)
+        calibrated, cal_intervals, why_not = leave_one_type_out(rows, policy)
         for r, c, ci in zip(rows, calibrated, cal_intervals, strict=True):
             r["predicted_calibrated"], r["interval_calibrated"] = c, ci
         report = {"params": params(args), "machine": machine(), "tasks": list(tasks),

@@ -35,8 +35,19 @@ def test_predict_json_holds_the_promised_keys_and_worse_data_predicts_lower(clea
     assert all(p["why"] for p in bad["penalties"])
 
 
+def test_single_step_bc_is_not_penalised_for_a_clock_it_never_reads(make_dataset, home):
+    # Dropped frames and an uneven clock: a chunked policy plays actions at the recorded rate and
+    # pays for both; single-step behaviour cloning learns each observation-action pair on its own.
+    shaky = make_dataset(n_episodes=12, defects={"dropped_frames": 0.6, "timestamp_jitter": 0.6}, seed=31)
+    act, bc = (json.loads(_invoke("predict", shaky, "--policy", p, "--json").output) for p in ("act", "bc"))
+    chunked, single = ({p["feature"]: p["points"] for p in r["penalties"]} for r in (act, bc))
+    assert chunked["dropout_rate"] > 5 and chunked["jitter_cv"] > 1, act["penalties"]
+    assert single.get("dropout_rate", 0) < chunked["dropout_rate"] / 4 and "jitter_cv" not in single, single
+    assert bc["predicted"] > act["predicted"] and bc["policy"] == "bc"
+
+
 def test_a_rate_outside_0_1_and_an_unknown_policy_are_exit_3(clean):
-    for args in (("--record-outcome", "1.5"), ("--record-outcome", "-0.1"), ("--policy", "bc")):
+    for args in (("--record-outcome", "1.5"), ("--record-outcome", "-0.1"), ("--policy", "rnn")):
         result = _invoke("predict", clean, *args)
         assert result.exit_code == 3 and "Traceback" not in result.output, result.output
         assert len(result.output.strip().splitlines()) == 1
