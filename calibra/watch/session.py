@@ -145,14 +145,15 @@ class Session:
                 fresh = self._landed is None
                 try:
                     self._verdicts(fresh)
-                except CalibraError as exc:
-                    self._say_once("error", ("error", str(exc)), {"error": str(exc)})
-                except (duckdb.Error, pa.ArrowException, OSError):
-                    if files.stat(files.recording_files(self.root)) == snap:
+                except (CalibraError, duckdb.Error, pa.ArrowException, OSError) as exc:
+                    if files.stat(files.recording_files(self.root)) != snap:
+                        # The recorder replaced a file while it was read (a v3.0 recorder rewrites
+                        # its data file each episode; the landing may say so as bad input): what
+                        # was read is void; judge again once it settles.
+                        return self.options.poll_s
+                    if not isinstance(exc, CalibraError):
                         raise  # nothing moved: a real error
-                    # The recorder replaced a file while it was read (a v3.0 recorder rewrites its
-                    # data file each episode): what was read is void; judge again once it settles.
-                    return self.options.poll_s
+                    self._say_once("error", ("error", str(exc)), {"error": str(exc)})
                 self._landed = snap
             else:
                 return self.options.poll_s  # complete in size, not yet in content: look again soon

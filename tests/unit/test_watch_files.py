@@ -118,11 +118,15 @@ def _recorded_session(tmp_path, events, n_episodes=2, **options):
     return root, Session(root, options, lambda kind, data: events.append((kind, data)))
 
 
-def test_a_file_replaced_while_it_is_read_is_judged_again(tmp_path, monkeypatch):
+@pytest.mark.parametrize("failure", ["duckdb", "bad input"])
+def test_a_file_replaced_while_it_is_read_is_judged_again(tmp_path, monkeypatch, failure):
     # A v3.0 recorder rewrites its data file each episode; one rewritten during the landing made
-    # DuckDB fail on the half-old file (CI, once). Watch must read again, not stop.
+    # DuckDB fail on the half-old file (CI, twice: once raw, once as the LeRobot adapter's "data
+    # files cannot be read together"). Watch must read again, not stop or report an error.
     import duckdb
 
+    error = duckdb.Error("don't know what type: ") if failure == "duckdb" else \
+        BadInput(tmp_path / "rec" / "data", "data files cannot be read together (invalid TType)")
     events, calls = [], []
     root, session = _recorded_session(tmp_path, events)
     judge = Session._verdicts
@@ -133,7 +137,7 @@ def test_a_file_replaced_while_it_is_read_is_judged_again(tmp_path, monkeypatch)
             data = sorted((root / "data").rglob("*.parquet"))[0]
             time.sleep(0.01)
             data.write_bytes(data.read_bytes())  # the same bytes, a new modification time
-            raise duckdb.Error("don't know what type: ")
+            raise error
         return judge(self, fresh)
 
     monkeypatch.setattr(Session, "_verdicts", racing)
