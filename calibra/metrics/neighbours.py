@@ -87,9 +87,13 @@ def pairs_and_nearest(signatures: np.ndarray, threshold: float, points: int = SI
 def _leading_axes(z: np.ndarray, k: int) -> np.ndarray:
     """The ``k`` principal axes of the rows of ``z``, (k, width), from the eigenvectors of their
     covariance (width x width): an SVD of the centred rows held three copies of them (650 MB at
-    20,000 episodes). Any orthonormal axes keep projected distances within the true ones, which is
-    all the candidate search needs."""
+    20,000 episodes). Fewer rows than columns (a small dataset, 448-value signatures): the SVD of
+    the rows is the cheaper of the two (the eigen decomposition took 0.1 s of a 12-episode audit's
+    0.5). Any orthonormal axes keep projected distances within the true ones, which is all the
+    candidate search needs: the pairs found and their distances do not depend on the choice."""
     mean = z.mean(axis=0)
+    if z.shape[0] < z.shape[1]:
+        return np.linalg.svd(z - mean, full_matrices=False)[2][:k]
     covariance = z.T @ z / z.shape[0] - np.outer(mean, mean)
     _, vectors = np.linalg.eigh(covariance)
     return vectors[:, ::-1][:, :k].T
