@@ -10,7 +10,7 @@ types only (leave one defect type out), beside two baselines (episode count only
 length only), and how often the measured rate falls inside the predicted interval. Writes JSON
 and a PNG scatter. Needs the closed-loop extra: pip install 'calibra-robotics[closed-loop]'.
 
-    python experiments/closed_loop/sweep.py --out experiments/results/closed_loop.json
+    python experiments/closed_loop/sweep.py --seed 100 --rollouts 30 --out experiments/results/closed_loop.json
     python experiments/closed_loop/sweep.py --quick        # one task, three conditions: the harness end to end
 """
 
@@ -253,7 +253,9 @@ def main() -> None:
         for r, c, ci in zip(rows, calibrated, cal_intervals, strict=True):
             r["predicted_calibrated"], r["interval_calibrated"] = c, ci
         report["summary"] = summarise(rows, calibrated, cal_intervals)
-        scatter(rows, calibrated, (args.out or args.from_json).with_suffix(".png"))
+        png = (args.out or args.from_json).with_suffix(".png")
+        scatter(rows, calibrated, png)
+        report["scatter_png"] = str(png)
         emit(report, args.out or args.from_json)
         return
     import _metaworld
