@@ -31,6 +31,26 @@ DUMMY_DIM = 7
 DUMMY_FPS = 50.0
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _command_tree_built_once():
+    """typer builds the click command tree from every command's signature on each
+    CliRunner.invoke (16 ms, some 600 times a run); the app does not change during a run, so it is
+    built once per app, as the calibra command builds it once per process."""
+    import typer.testing
+
+    original = typer.testing._get_command
+    built: dict[int, tuple] = {}
+
+    def once(app):
+        if id(app) not in built:
+            built[id(app)] = (app, original(app))  # the app is held: its id is never reused
+        return built[id(app)][1]
+
+    typer.testing._get_command = once
+    yield
+    typer.testing._get_command = original
+
+
 @pytest.fixture(autouse=True)
 def _private_workspace(tmp_path, monkeypatch):
     """Every test lands into its own workspace and never sees the network or a real Hub cache."""
