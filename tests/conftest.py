@@ -34,8 +34,8 @@ DUMMY_FPS = 50.0
 @pytest.fixture(scope="session", autouse=True)
 def _command_tree_built_once():
     """typer builds the click command tree from every command's signature on each
-    CliRunner.invoke (16 ms, some 600 times a run); the app does not change during a run, so it is
-    built once per app, as the calibra command builds it once per process."""
+    CliRunner.invoke (16 ms, hundreds of times a run); the app does not change during a run, so it
+    is built once per app, as the calibra command builds it once per process."""
     import typer.testing
 
     original = typer.testing._get_command

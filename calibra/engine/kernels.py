@@ -173,18 +173,28 @@ def _in_order(ep: np.ndarray, frame: np.ndarray, last: tuple[int, int] | None) -
 BATCH_ROWS = 131072
 
 
+def _batches(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes: list[int] | None, ordered: bool,
+             rows: int, extra: tuple[str, ...], scans: list[dict] | None):
+    """The frames as Arrow batches: from the ``steps`` view in one query, or one query per group
+    of files (``scans``, each the steps view's context with some of its files). Sorted frames
+    come from the one query: files read apart cannot be sorted together."""
+    for scan in [None] if ordered or not scans else scans:
+        sql = sqlfiles.render("frames", action="action" in roles, state="state" in roles, extra=extra,
+                              filtered=episodes is not None, ordered=ordered, scan=scan is not None, **(scan or {}))
+        relation = con.sql(sql, params={"episodes": episodes}) if episodes is not None else con.sql(sql)
+        yield from relation.to_arrow_reader(rows)
+
+
 def read_chunks(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes: list[int] | None,
                 ordered: bool = False, chunk_frames: int = CHUNK_FRAMES,
-                extra: tuple[str, ...] = ()) -> Iterator[Chunk]:
-    """Chunks of about ``chunk_frames`` frames of whole episodes from the ``steps`` view (with the
-    ``extra`` columns as Arrow arrays); raises Unordered (before or after some chunks) when the
-    rows are not episode by episode in frame order and ``ordered`` is False."""
-    sql = sqlfiles.render("frames", action="action" in roles, state="state" in roles, extra=extra,
-                          filtered=episodes is not None, ordered=ordered)
-    relation = con.sql(sql, params={"episodes": episodes}) if episodes is not None else con.sql(sql)
+                extra: tuple[str, ...] = (), scans: list[dict] | None = None) -> Iterator[Chunk]:
+    """Chunks of about ``chunk_frames`` frames of whole episodes from the ``steps`` view, or from
+    its files a group at a time (``scans``), with the ``extra`` columns as Arrow arrays; raises
+    Unordered (before or after some chunks) when the rows are not episode by episode in frame
+    order and ``ordered`` is False."""
     pieces: list[_Frames] = []
     rows, last, widths = 0, None, {r: None for r in ROLES}
-    for batch in relation.to_arrow_reader(max(BATCH_ROWS, chunk_frames)):
+    for batch in _batches(con, roles, episodes, ordered, max(BATCH_ROWS, chunk_frames), extra, scans):
         if batch.num_rows == 0:
             continue
         ep, frame = batch.column("episode_index").to_numpy(), batch.column("frame_index").to_numpy()

@@ -193,3 +193,30 @@ def test_frames_out_of_order_are_read_sorted_with_the_same_values(tmp_path):
         t = by_episode[ep]
         v, tv = calibra.metrics.velocity(np.array(t["action"].to_pylist()), t["timestamp"].to_numpy())
         assert value == pytest.approx(calibra.metrics.compute_ldlj(v, timestamps=tv))
+
+
+def test_files_read_a_group_at_a_time_give_the_same_tables(make_dataset, tmp_path, monkeypatch):
+    # Many files are read by one query per group of files (DuckDB holds every file's reader state
+    # until a scan ends); the values are those of one query over the whole view, to the last bit.
+    from calibra.engine import materialise
+
+    root = make_dataset(n_episodes=9, defects={"jerk_spikes": 0.3, "dropped_frames": 0.3}, seed=8)
+    cat = open_catalog(str(root), workspace=tmp_path / "whole")
+    whole = pq.read_table(cat.folder / "episode_metrics.parquet")
+    cat.close()
+    groups = []
+    real = materialise.PythonPass.scans
+
+    def scans(self):
+        found = real(self)
+        groups.append(None if found is None else len(found))
+        return found
+
+    monkeypatch.setattr(materialise, "FILES_PER_SCAN", 2)
+    monkeypatch.setattr(materialise.PythonPass, "scans", scans)
+    cat = open_catalog(str(root), workspace=tmp_path / "grouped")
+    grouped = pq.read_table(cat.folder / "episode_metrics.parquet")
+    cat.close()
+    assert groups and all(g == 5 for g in groups)  # 9 episode files, 2 to a query
+    assert grouped.column_names == whole.column_names
+    assert [c for c in whole.column_names if grouped[c].to_pylist() != whole[c].to_pylist()] == []
