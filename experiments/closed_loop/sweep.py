@@ -127,21 +127,25 @@ def _loo_linear(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return out
 
 
-def leave_one_type_out(rows: list[dict], policy: str | None) -> tuple[list[float | None], list[list[float] | None],
-                                                                     str | None]:
+def leave_one_type_out(rows: list[dict], policy: str | None, same_task: bool = False) -> tuple[
+        list[float | None], list[list[float] | None], str | None]:
     """Each condition predicted after calibrate fitted on the other defect types' outcomes (a clean
-    condition: on every other condition)."""
+    condition: on every other condition); ``same_task``: on those of its own task only, as a lab
+    calibrates on its own robot and task's history."""
     from calibra.project import outcomes as outcome_store
     from calibra.reports.calibrate import MIN_OUTCOMES, calibrate
     from calibra.reports.predict import estimate
 
     kinds = sorted({r["defect"] for r in rows if r["defect"] != "clean"})
-    folds = [[i for i, r in enumerate(rows) if r["defect"] == kind] for kind in kinds]
-    folds += [[i] for i, r in enumerate(rows) if r["defect"] == "clean"]
+    groups = sorted({r["task"] for r in rows}) if same_task else [None]
+    folds = [[i for i, r in enumerate(rows) if r["defect"] == kind and task in (None, r["task"])]
+             for kind in kinds for task in groups]
+    folds = [f for f in folds if f] + [[i] for i, r in enumerate(rows) if r["defect"] == "clean"]
     predicted: list = [None] * len(rows)
     intervals: list = [None] * len(rows)
     for held in folds:
-        others = [r for i, r in enumerate(rows) if i not in held]
+        others = [r for i, r in enumerate(rows) if i not in held
+                  and (not same_task or r["task"] == rows[held[0]]["task"])]
         if len(others) < MIN_OUTCOMES:
             return predicted, intervals, (f"{len(others)} conditions outside a defect type: calibrate needs "
                                           f"{MIN_OUTCOMES}")
@@ -189,6 +193,7 @@ def summarise(rows: list[dict], calibrated, cal_intervals) -> dict:
         of_task = {task: [r for r in rows if r["task"] == task and (kinds is None or r["defect"] in kinds)]
                    for task in tasks}
         for which, key in (("uncalibrated", "predicted"), ("calibrated", "predicted_calibrated"),
+                           ("calibrated_on_the_task", "predicted_calibrated_on_task"),
                            ("uncalibrated_without_family", "predicted_without_family")):
             found = {task: _spearman(np.array([r[key] for r in mine]), np.array([r["measured"] for r in mine]))
                      for task, mine in of_task.items() if len(mine) > 2 and all(r.get(key) is not None for r in mine)}
@@ -252,6 +257,8 @@ def main() -> None:
         calibrated, cal_intervals, report["calibration_skipped"] = leave_one_type_out(rows, policy)
         for r, c, ci in zip(rows, calibrated, cal_intervals, strict=True):
             r["predicted_calibrated"], r["interval_calibrated"] = c, ci
+        for r, c in zip(rows, leave_one_type_out(rows, policy, same_task=True)[0], strict=True):
+            r["predicted_calibrated_on_task"] = c
         report["summary"] = summarise(rows, calibrated, cal_intervals)
         png = (args.out or args.from_json).with_suffix(".png")
         scatter(rows, calibrated, png)
@@ -294,6 +301,8 @@ def main() -> None:
         calibrated, cal_intervals, why_not = leave_one_type_out(rows, policy)
         for r, c, ci in zip(rows, calibrated, cal_intervals, strict=True):
             r["predicted_calibrated"], r["interval_calibrated"] = c, ci
+        for r, c in zip(rows, leave_one_type_out(rows, policy, same_task=True)[0], strict=True):
+            r["predicted_calibrated_on_task"] = c
         report = {"params": params(args), "machine": machine(), "tasks": list(tasks),
                   "demos_per_condition": demos_n, "seeds": seeds, "rollouts_per_seed": rollouts,
                   "policy": f"behaviour cloning, MLP {hidden}, {epochs} epochs (scikit-learn)",
