@@ -41,17 +41,24 @@ def stuck_joint_fraction(f: Frames) -> np.ndarray:
     for d in range(da.shape[1]):  # joints, not episodes: D is small
         # Runs of an unchanging state, broken by any change and by every episode start.
         run = np.cumsum(~still[:, d] | first)
-        weight = (commanded[:, d] & still[:, d]).astype(float)
-        in_run = np.bincount(run, weights=weight)
-        run_seg = np.zeros(run[-1] + 1 if run.size else 0, dtype=np.int64)
-        run_seg[run] = sd
-        longest = sg.reduce(np.maximum, in_run[1:], run_seg[1:], n, 0.0) if run.size else np.zeros(n)
+        longest = _longest_run(run, (commanded[:, d] & still[:, d]).astype(float), sd, n)
         total = sg.total(commanded[:, d].astype(float), sd, n)
         with np.errstate(invalid="ignore", divide="ignore"):
             per_joint[:, d] = np.where(total >= 3, longest / total, 0.0)
     out = per_joint.max(axis=1, initial=0.0)
     out[sg.counts(f.seg, n) < 3] = np.nan
     return out
+
+
+def _longest_run(run: np.ndarray, weight: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
+    """Each episode's largest total ``weight`` over one run; ``run`` numbers the steps' runs from 1,
+    non-decreasing, a new run at every episode start."""
+    if not run.size:
+        return np.zeros(n)
+    in_run = np.bincount(run, weights=weight)
+    run_seg = np.zeros(run[-1] + 1, dtype=np.int64)
+    run_seg[run] = seg
+    return sg.reduce(np.maximum, in_run[1:], run_seg[1:], n, 0.0)
 
 
 def _unpaired(f: Frames) -> np.ndarray:
@@ -82,11 +89,7 @@ def _unpaired(f: Frames) -> np.ndarray:
         if low is not None and high is not None:
             held = f.state[frame, d]
             excluded[run[still & ((held <= low[d]) | (held >= high[d]))]] = True
-        weight = (commanded & still & ~excluded[run]).astype(float)
-        in_run = np.bincount(run, weights=weight)
-        run_seg = np.zeros(run[-1] + 1, dtype=np.int64)
-        run_seg[run] = sd
-        longest = sg.reduce(np.maximum, in_run[1:], run_seg[1:], n, 0.0)
+        longest = _longest_run(run, (commanded & still & ~excluded[run]).astype(float), sd, n)
         with np.errstate(invalid="ignore", divide="ignore"):
             out = np.maximum(out, np.where(total >= 3, longest / total, 0.0))
     # A position target: a joint resting while the others move holds its value with its own target
