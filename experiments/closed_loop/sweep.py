@@ -165,6 +165,17 @@ def leave_one_type_out(rows: list[dict], policy: str | None, same_task: bool = F
     return predicted, intervals, None
 
 
+def calibrate_rows(rows: list[dict], policy: str | None) -> tuple[list, list, str | None]:
+    """Each row's calibrated prediction, fitted on the other defect types of every task and of its
+    own task only (``predicted_calibrated``, ``interval_calibrated``, ``predicted_calibrated_on_task``);
+    returns the first, its intervals, and why calibration was skipped (None when it ran)."""
+    calibrated, intervals, why_not = leave_one_type_out(rows, policy)
+    on_task = leave_one_type_out(rows, policy, same_task=True)[0]
+    for r, c, ci, t in zip(rows, calibrated, intervals, on_task, strict=True):
+        r["predicted_calibrated"], r["interval_calibrated"], r["predicted_calibrated_on_task"] = c, ci, t
+    return calibrated, intervals, why_not
+
+
 def summarise(rows: list[dict], calibrated, cal_intervals) -> dict:
     y = np.array([r["measured"] for r in rows])
     p = np.array([r["predicted"] for r in rows])
@@ -200,7 +211,7 @@ def summarise(rows: list[dict], calibrated, cal_intervals) -> dict:
             if found:
                 out[f"spearman_within_task_{label}_{which}"] = found
         # The ceiling any predictor meets on these conditions: how well one seed's measured rates
-        # rank the mean of the other seeds' (the measurement's own noise, 20 rollouts a seed).
+        # rank the mean of the other seeds' (the measurement's own noise, at the run's rollouts a seed).
         out[f"spearman_within_task_{label}_one_seed_against_the_others"] = {
             task: _spearman(np.array([r["measured_by_seed"][0] for r in mine]),
                             np.array([np.mean(r["measured_by_seed"][1:]) for r in mine]))
@@ -254,11 +265,7 @@ def main() -> None:
         rows = report["conditions"]
         policy = report["params"].get("policy")  # runs before --policy predicted for no family
         policy = None if policy in (None, "none") else policy
-        calibrated, cal_intervals, report["calibration_skipped"] = leave_one_type_out(rows, policy)
-        for r, c, ci in zip(rows, calibrated, cal_intervals, strict=True):
-            r["predicted_calibrated"], r["interval_calibrated"] = c, ci
-        for r, c in zip(rows, leave_one_type_out(rows, policy, same_task=True)[0], strict=True):
-            r["predicted_calibrated_on_task"] = c
+        calibrated, cal_intervals, report["calibration_skipped"] = calibrate_rows(rows, policy)
         report["summary"] = summarise(rows, calibrated, cal_intervals)
         png = (args.out or args.from_json).with_suffix(".png")
         scatter(rows, calibrated, png)
@@ -298,11 +305,7 @@ def main() -> None:
                 rows.append(row)
                 print(f"{name}: predicted {row['predicted']:.2f}, measured {row['measured']:.2f} "
                       f"({row['seconds']} s)", file=sys.stderr, flush=True)
-        calibrated, cal_intervals, why_not = leave_one_type_out(rows, policy)
-        for r, c, ci in zip(rows, calibrated, cal_intervals, strict=True):
-            r["predicted_calibrated"], r["interval_calibrated"] = c, ci
-        for r, c in zip(rows, leave_one_type_out(rows, policy, same_task=True)[0], strict=True):
-            r["predicted_calibrated_on_task"] = c
+        calibrated, cal_intervals, why_not = calibrate_rows(rows, policy)
         report = {"params": params(args), "machine": machine(), "tasks": list(tasks),
                   "demos_per_condition": demos_n, "seeds": seeds, "rollouts_per_seed": rollouts,
                   "policy": f"behaviour cloning, MLP {hidden}, {epochs} epochs (scikit-learn)",
