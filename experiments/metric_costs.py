@@ -54,7 +54,7 @@ def costs(source: str, repeat: int = 1) -> dict:
         options = options_of(info)
         row = con.sql("SELECT action_low, action_high, state_low, state_high FROM dataset_constants").fetchall()[0]
         constants = Constants(*(None if v is None else np.asarray(v) for v in row))
-        python = [m for m in registry.values() if m.kernel is not None]
+        python = [m for m in registry.values() if m.is_python]
         for m in python:
             out[m.name] = best(lambda m=m: [kernels.run_metrics(c, [m], options, constants) for c in chunks])
         out["python_shared"] = best(lambda: [kernels.run_metrics(c, python, options, constants) for c in chunks])
@@ -66,13 +66,13 @@ def costs(source: str, repeat: int = 1) -> dict:
         scan = sql_pass([registry["n_frames"]])
         out["sql_scan"] = scan
         for m in registry.values():
-            if m.kernel is None and m.name != "n_frames":
+            if not m.is_python and m.name != "n_frames":
                 out[m.name] = max(sql_pass([m]) - scan, 0.0)
     return {
         "dataset": source, "frames": n_frames, "episodes": int(info["n_episodes"]),
         "ms_per_million_frames": {k: round(v * per_million, 1) for k, v in
                                   sorted(out.items(), key=lambda kv: -kv[1])},
-        "language": {m.name: "python" if m.kernel else "sql" for m in registry.values()},
+        "language": {m.name: "python" if m.is_python else "sql" for m in registry.values()},
     }
 
 

@@ -1,11 +1,13 @@
 """What every adapter hands the engine: a description of the landed data, and what disagreed."""
 
+from __future__ import annotations
+
 import hashlib
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import pyarrow as pa
+from calibra.lazy import pa
 
 CRITICAL, WARNING, INFO = "critical", "warning", "info"
 

@@ -7,15 +7,14 @@ buffered into row groups of a bounded size, so peak memory is about one episode 
 size. Vectors keep the source's precision (float32 or float64): the steps view casts them.
 """
 
+from __future__ import annotations
+
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
-
 from calibra.adapters.base import WARNING, Feature, Finding, Landing
+from calibra.lazy import np, pa, pq
 
 STEPS_FILE = "part-{:05d}.parquet"
 ROW_GROUP_FRAMES = 65_536  # frames buffered before a row group is written

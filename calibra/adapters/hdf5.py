@@ -7,16 +7,17 @@ file or a folder of them (searched recursively). Episodes are streamed one at a 
 only the datasets that become columns are read, never an image.
 """
 
+from __future__ import annotations
+
 import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from calibra.adapters import canonical, sharded
 from calibra.adapters.base import CRITICAL, INFO, WARNING, Feature, Finding, file_key
 from calibra.errors import BadInput, CalibraError
+from calibra.lazy import np
 
 NAME = "hdf5"
 SUFFIXES = (".hdf5", ".h5", ".he5")

@@ -5,14 +5,14 @@ renamed. Landing reads only the footers, the episode_index / frame_index / times
 the widths of action and state, and compares what it finds with what meta/ declares.
 """
 
+from __future__ import annotations
+
 import functools
 import json
 import os
 from pathlib import Path
 
 import duckdb
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from calibra import sqlfiles
 from calibra.adapters import lerobot_layout as layout
@@ -28,6 +28,7 @@ from calibra.adapters.base import (
     tree_fingerprint,
 )
 from calibra.errors import BadInput
+from calibra.lazy import pa, pq
 
 NAME = "lerobot"
 OPTIONS: tuple[str, ...] = ()  # format-specific landing options (none: the columns say everything)

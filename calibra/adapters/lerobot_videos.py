@@ -2,15 +2,16 @@
 many frames as the episode has rows (a camera that dropped frames, or stopped, while the arm kept
 recording). v2.x: counted from each mp4's sample table; v3.0: from meta/episodes' time range."""
 
+from __future__ import annotations
+
 import functools
 import os
 from pathlib import Path
 
-import pyarrow.parquet as pq
-
 from calibra.adapters import lerobot_layout as layout
 from calibra.adapters.base import WARNING, Finding
 from calibra.adapters.mp4_frames import video_frames
+from calibra.lazy import pq
 
 FRAME_SLACK = 1  # an encoder's rounding at either end, not a lost stream
 

@@ -8,16 +8,17 @@ in log-time order one episode at a time; only the chosen topics are decoded, nev
 Payloads are CDR (ROS 2, through mcap-ros2-support) or JSON.
 """
 
+from __future__ import annotations
+
 import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from calibra.adapters import canonical, sharded
 from calibra.adapters.base import CRITICAL, INFO, WARNING, Feature, Finding, file_key
 from calibra.errors import BadInput, CalibraError
+from calibra.lazy import np
 
 NAME = "mcap"
 OPTIONS = ("fps", "state_topic", "action_topic", "split_gap_s", "split_topic")

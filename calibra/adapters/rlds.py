@@ -6,16 +6,17 @@ TensorFlow needed); records are parsed one at a time with TFDS's Example proto. 
 features become columns: image and video features are never decoded, and text only gives the task.
 """
 
+from __future__ import annotations
+
 import json
 import re
 from pathlib import Path
 from typing import NamedTuple
 
-import numpy as np
-
 from calibra.adapters import canonical, sharded, tfrecord
 from calibra.adapters.base import CRITICAL, INFO, WARNING, Feature, Finding, file_key
 from calibra.errors import BadInput, CalibraError
+from calibra.lazy import np
 
 NAME = "rlds"
 OPTIONS = ("fps",)

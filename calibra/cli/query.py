@@ -6,12 +6,12 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import pyarrow as pa
 import typer
 from rich.table import Table
 
 from calibra.cli import common
 from calibra.engine import workspace as ws
+from calibra.lazy import pa
 from calibra.reports.query import run_sql_all, run_user_sql
 
 FORMATS = ("table", "csv", "json", "parquet")
@@ -21,7 +21,7 @@ def _cell(value) -> str:
     return "NULL" if value is None else str(value)
 
 
-def _write(table: pa.Table, fmt: str, out: Path | None) -> None:
+def _write(table: "pa.Table", fmt: str, out: Path | None) -> None:
     if fmt == "parquet":
         if out is None:
             raise typer.BadParameter("parquet output needs --out FILE", param_hint="--format")

@@ -33,7 +33,7 @@ def sql(
     from calibra.errors import BadInput
 
     found = registry.scan()
-    sql_metrics = [n for n, m in found.items() if m.kernel is None]
+    sql_metrics = [n for n, m in found.items() if not m.is_python]
     unknown = [m for m in metric or [] if m not in sql_metrics]
     if unknown:
         raise BadInput(unknown[0], f"is not a SQL metric ({', '.join(sql_metrics)}; the others are Python)")

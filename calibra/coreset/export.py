@@ -7,16 +7,13 @@ is a time range of a shared file, so v3.0 keeps the source's video files and the
 source with videos cannot become v2.1 without re-encoding video, which calibra never does.
 """
 
+from __future__ import annotations
+
 import json
 import os
 import shutil
 from collections import defaultdict
 from pathlib import Path
-
-import numpy as np
-import pyarrow as pa
-import pyarrow.compute as pc
-import pyarrow.parquet as pq
 
 from calibra.adapters import canonical
 from calibra.adapters import lerobot_layout as layout
@@ -25,7 +22,8 @@ from calibra.engine import catalog
 from calibra.engine import workspace as ws
 from calibra.engine.open import Catalog
 from calibra.errors import BadInput
-from calibra.reports.query import run_sql
+from calibra.lazy import np, pa, pc, pq
+from calibra.reports.query import fetch_rows, run_sql
 
 VERSIONS = ("v2.1", "v3.0")
 CHUNKS_SIZE = 1000
@@ -226,7 +224,7 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
     info_json = cat.info
     root = Path(info_json["root"])
     lerobot = info_json["format"] == "lerobot"
-    task_names = sorted({r["task"] for r in run_sql(cat.con, "SELECT DISTINCT task FROM episodes").to_pylist()
+    task_names = sorted({r["task"] for r in fetch_rows(cat.con, "SELECT DISTINCT task FROM episodes")
                          if r["task"]})
     step_tasks = {t: i for i, t in enumerate(task_names)}
     # Another format is written from the steps view: action, state, timestamps, task.
@@ -246,7 +244,7 @@ def export_lerobot(cat: Catalog, episodes: list[int], out, version: str | None =
         raise BadInput(root, "holds v3.0 videos (shared files, episodes as time ranges): a v2.1 export would "
                              "need them re-encoded; export as v3.0")
     kept = sorted(int(e) for e in episodes)
-    rows = run_sql(cat.con, "SELECT episode_index, task, source_file FROM episodes").to_pylist()
+    rows = fetch_rows(cat.con, "SELECT episode_index, task, source_file FROM episodes")
     task_of = {r["episode_index"]: r["task"] for r in rows}
     tmp = ws.temp_path_beside(out)
     tmp.mkdir(parents=True)

@@ -2,9 +2,10 @@
 (the ``action_signature`` column of the episode_features view), standardised per action dimension
 over the dataset, then projected on its leading principal components."""
 
-import numpy as np
+from __future__ import annotations
 
 from calibra.engine.open import Catalog
+from calibra.lazy import np
 from calibra.metrics.neighbours import standardise_signatures
 from calibra.reports.query import run_sql
 

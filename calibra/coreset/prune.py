@@ -2,10 +2,9 @@
 asks), Stage 2 (a selection strategy on the features), the result as coreset.json and as the
 ``coreset`` table of the workspace."""
 
-import math
+from __future__ import annotations
 
-import numpy as np
-import pyarrow as pa
+import math
 
 from calibra import __version__
 from calibra.coreset import features, strategies, world_model
@@ -14,7 +13,8 @@ from calibra.engine import catalog
 from calibra.engine import workspace as ws
 from calibra.engine.open import Catalog
 from calibra.errors import BadInput, CalibraError
-from calibra.reports.query import run_sql
+from calibra.lazy import np, pa
+from calibra.reports.query import fetch_rows
 
 STRATEGIES = ("diversity", "kcenter", "facility-location", "herding", "random", "influence", "world-model")
 DEFAULT_ENTROPY_WEIGHT = 0.4
@@ -31,7 +31,7 @@ def _zscore(values: np.ndarray) -> np.ndarray:
 
 def _signals(cat: Catalog) -> dict[int, dict]:
     """episode_index -> nearest_distance, contact_density, action_entropy_bits_per_dim."""
-    return {r["episode_index"]: r for r in run_sql(cat.con, catalog.render("coreset/episode_signals")).to_pylist()}
+    return {r["episode_index"]: r for r in fetch_rows(cat.con, catalog.render("coreset/episode_signals"))}
 
 
 def _column(signals: dict[int, dict], ids: np.ndarray, name: str) -> np.ndarray:

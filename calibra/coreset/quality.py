@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.reports import score as score_report
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 
 # Above this ratio of velocity discontinuities to jerk spikes the discontinuities come from
 # contact (grasps, pushes), not glitches: the vel_disc threshold relaxes by CONTACT_RELAX.
@@ -35,13 +35,13 @@ class Thresholds:
 
 
 def _regime_row(cat: Catalog, thresholds: Thresholds) -> dict:
-    return run_sql(cat.con, catalog.render("coreset/regime"), {"max_dropout": thresholds.max_dropout}).to_pylist()[0]
+    return fetch_rows(cat.con, catalog.render("coreset/regime"), {"max_dropout": thresholds.max_dropout})[0]
 
 
 def episode_failures(cat: Catalog, params: dict, keep_failed: bool = True) -> list[dict]:
     """Each episode with the Stage-1 thresholds it breaks; ``failed_demo`` too unless ``keep_failed``."""
-    return run_sql(cat.con, catalog.render("coreset/quality_filter"),
-                   {**params, "drop_failed": not keep_failed}).to_pylist()
+    return fetch_rows(cat.con, catalog.render("coreset/quality_filter"),
+                   {**params, "drop_failed": not keep_failed})
 
 
 def diagnose_regime(cat: Catalog, thresholds: Thresholds | None = None) -> dict:

@@ -2,7 +2,9 @@
 the order chosen. They are written once, vectorised with numpy; ``greedy_python`` is the plain
 loop the benchmark compares against."""
 
-import numpy as np
+from __future__ import annotations
+
+from calibra.lazy import np
 
 FACILITY_NEIGHBOURS = 20  # nonzero similarities per episode in the sparse facility-location graph
 # The neighbours are approximate beyond DENSE_FACILITY_MAX: each is within (1 + KNN_EPS) times the

@@ -6,11 +6,11 @@ dynamics the rest of the data does not explain: the most informative to keep, on
 quality filter (a glitch is also unpredictable; that is what the filter is for).
 """
 
-import numpy as np
-import pyarrow as pa
+from __future__ import annotations
 
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
+from calibra.lazy import np, pa
 from calibra.reports.query import run_sql
 
 LATENT = 8

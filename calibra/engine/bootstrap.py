@@ -1,6 +1,8 @@
 """Dataset-level means with percentile bootstrap intervals, resampled over episodes."""
 
-import numpy as np
+from __future__ import annotations
+
+from calibra.lazy import np
 
 N_RESAMPLES = 1000
 LEVEL = 0.95

@@ -4,19 +4,20 @@ The same ``calibra.duckdb`` file serves the CLI, notebooks and the duckdb shell.
 templates over the landed files; the database is built under a temporary name and renamed.
 """
 
+from __future__ import annotations
+
 import hashlib
 import os
 from pathlib import Path
 
 import duckdb
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from calibra import sqlfiles
 from calibra.confidence import CONFIDENCE
 from calibra.engine import kernels
 from calibra.engine import workspace as ws
 from calibra.engine.macros import Macro
+from calibra.lazy import pa, pq
 from calibra.metrics.frames import DEFAULT_JERK_SIGMA
 from calibra.resources import data_dir
 
@@ -87,7 +88,7 @@ def macro_rows(macros: dict[str, Macro]) -> pa.Table:
         "citation": [m.citation for m in ms],
         "negligible": pa.array([m.negligible for m in ms], pa.float64()),
         "relative": [m.relative for m in ms],
-        "language": ["python" if m.kernel else "sql" for m in ms],
+        "language": ["python" if m.is_python else "sql" for m in ms],
         "definition": [f"{m.path.parent.name}/{m.path.name}" for m in ms],
         "code_hash": [m.code_hash for m in ms],
     })
@@ -99,7 +100,7 @@ def define_landing(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, mac
     for view in LANDING_VIEWS:
         con.execute(render(view, **context))
     for macro in macros.values():
-        if macro.kernel is None:  # a SQL macro; a Python metric runs on the frames, not in SQL
+        if not macro.is_python:  # a SQL macro; a Python metric runs on the frames, not in SQL
             con.execute(macro.body)
     con.register("macro_rows", macro_rows(macros))
     con.execute(render("metrics_catalog"))

@@ -130,7 +130,7 @@ def export(macros: dict[str, Macro], dialect: str, fps: float | None = None) -> 
         sqlglot.Dialect.get_or_raise(dialect)
     except ValueError:
         raise BadInput(dialect, f"is not a dialect sqlglot knows ({', '.join(sorted(_dialects()))})") from None
-    sql_metrics = [m for m in macros.values() if m.kernel is None]
+    sql_metrics = [m for m in macros.values() if not m.is_python]
     return [step_intervals(dialect, fps), *(metric_query(m, dialect) for m in sql_metrics)]
 
 

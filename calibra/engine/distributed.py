@@ -19,11 +19,9 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-import pyarrow.parquet as pq
-
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.lazy import np, pq
 
 ENGINES = ("embedded", "ray")
 SHARD_FRAMES = 250_000  # frames per task, at most: a few seconds of work, a few MB to send

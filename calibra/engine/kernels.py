@@ -15,11 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import duckdb
-import numpy as np
-import pyarrow as pa
 
 from calibra import sqlfiles
 from calibra.engine.macros import Macro
+from calibra.lazy import np, pa
 from calibra.metrics import segments as sg
 from calibra.metrics.frames import Constants, Frames, Options
 

@@ -4,6 +4,9 @@ dataset.json is written last, holding the source fingerprint, so an interrupted 
 nothing a later run mistakes for a finished one. An unchanged fingerprint reuses everything.
 """
 
+from __future__ import annotations
+
+import functools
 import json
 import math
 import os
@@ -12,18 +15,20 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import pyarrow as pa
-
 from calibra import __version__
 from calibra.adapters import canonical, registry
 from calibra.adapters.base import Landing
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.lazy import pa
 
-FINDINGS_SCHEMA = pa.schema([
-    ("scope", pa.string()), ("episode_index", pa.int64()), ("check", pa.string()),
-    ("severity", pa.string()), ("message", pa.string()), ("file", pa.string()),
-])
+
+@functools.cache
+def findings_schema() -> pa.Schema:
+    return pa.schema([
+        ("scope", pa.string()), ("episode_index", pa.int64()), ("check", pa.string()),
+        ("severity", pa.string()), ("message", pa.string()), ("file", pa.string()),
+    ])
 
 
 @dataclass
@@ -70,7 +75,7 @@ def _display_name(resolved: registry.Resolved) -> str:
 def _findings_table(landing: Landing) -> pa.Table:
     rows = [{"scope": f.scope, "episode_index": f.episode_index, "check": f.check, "severity": f.severity,
              "message": f.message, "file": f.file} for f in landing.findings]
-    return pa.Table.from_pylist(rows, schema=FINDINGS_SCHEMA)
+    return pa.Table.from_pylist(rows, schema=findings_schema())
 
 
 def _gripper_dims(landing: Landing, requested) -> list[int]:

@@ -16,18 +16,20 @@ instead of the scalar episode_metrics view (both read episode_metrics.parquet). 
 with a higher version sits beside the old one; the highest version of each name is loaded.
 """
 
+import ast
+import functools
 import hashlib
 import importlib.util
 import os
 import re
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from types import ModuleType
 
 from calibra.errors import CalibraError
-from calibra.metrics.define import ATTRIBUTE, MetricSpec
+from calibra.metrics.define import ATTRIBUTE, spec_of
 from calibra.resources import data_dir
 
 MACROS_ENV = "CALIBRA_MACROS"  # a macros/ folder to use instead of the shipped one
@@ -54,7 +56,16 @@ class Macro:
     relative: bool = False  # uses dataset-wide constants: recomputed whenever the dataset changes
     table: str = "episode_metrics"  # the view that shows it; episode_features for vector features
     code_hash: str = ""  # of the SQL body, or of the Python source and the calibra code it uses
-    kernel: Callable | None = None  # the Python definition (view "frames"); None for a SQL macro
+    function: str = ""  # a Python metric's function in its file (view "frames"); "" for a SQL macro
+
+    @property
+    def is_python(self) -> bool:
+        return bool(self.function)
+
+    @property
+    def kernel(self) -> Callable | None:
+        """The Python definition, its module loaded on first use; None for a SQL macro."""
+        return _kernel(self.path, self.body, self.function) if self.function else None
 
     @property
     def call(self) -> str:
@@ -121,67 +132,133 @@ def _check_placement(path: Path, analyzer: str, table: str) -> None:
         raise CalibraError(f"{path}: analyzer '{analyzer}' must be one of {ANALYZERS} and match the folder")
 
 
-def _calibra_sources(module: ModuleType) -> list[str]:
-    """Source files of the calibra modules ``module`` uses, transitively (itself first)."""
-    seen: dict[str, None] = {}
-    pending = [module]
-    while pending:
-        current = pending.pop()
-        path = getattr(current, "__file__", None)
-        if not path or path in seen:
+_MODULE_PREFIX = "calibra_macros."
+_CALIBRA = Path(__file__).resolve().parents[1]  # the calibra package's folder
+
+
+def _module_file(name: str) -> Path | None:
+    """The source file of calibra module ``name`` (None for a name that is not one)."""
+    if name != "calibra" and not name.startswith("calibra."):
+        return None
+    folder = _CALIBRA.joinpath(*name.split(".")[1:])
+    for candidate in (folder.with_suffix(".py"), folder / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+# A top-level import of calibra code: ``import calibra.x`` or ``from calibra.x import a, b`` (the
+# names possibly in parentheses over several lines).
+_IMPORT = re.compile(r"^(?:import (?P<module>calibra[\w.]*)|from (?P<package>calibra[\w.]*) import "
+                     r"(?:\((?P<group>[^)]*)\)|(?P<names>[^#\n]*)))", re.MULTILINE)
+
+
+def _imported(text: str) -> list[Path]:
+    """The calibra modules a file imports at its top level (``from calibra.x import y`` names the
+    module calibra.x.y where that is one, else calibra.x). A regular expression, not a parse: it
+    runs on every command, over every file a metric uses."""
+    found = []
+    for m in _IMPORT.finditer(text):
+        if m["module"]:
+            found.append(_module_file(m["module"]))
             continue
-        seen[path] = None
-        for value in vars(current).values():
-            used = value if isinstance(value, ModuleType) else sys.modules.get(getattr(value, "__module__", "") or "")
-            name = getattr(used, "__name__", "")
-            if used is not None and (name.startswith("calibra.") or name.startswith(_MODULE_PREFIX)):
-                pending.append(used)
+        names = [n.split(" as ")[0].strip() for n in (m["group"] or m["names"]).split(",")]
+        found += [_module_file(f"{m['package']}.{n}") or _module_file(m["package"]) for n in names if n]
+    return [path for path in found if path is not None]
+
+
+def calibra_sources(path: Path, text: str | None = None) -> list[Path]:
+    """A Python metric's file and the calibra modules it uses, transitively (itself first): what
+    its code hash covers. Read from the import statements: nothing is run."""
+    seen: dict[Path, None] = {}
+    pending = [(path, text)]
+    while pending:
+        current, source = pending.pop()
+        if current in seen:
+            continue
+        seen[current] = None
+        used = _imported(source if source is not None else current.read_text())
+        pending += [(p, None) for p in reversed(used) if p not in seen]
     return list(seen)
 
 
-_MODULE_PREFIX = "calibra_macros."
+def _headers(path: Path, tree: ast.Module) -> list[tuple[str, dict]] | None:
+    """(function, header) for each ``@metric(...)`` function of a file, read without running it;
+    None when a decorator is not plain literals (the file is then run to read it)."""
+    found = []
+    for node in tree.body:
+        for decorator in getattr(node, "decorator_list", []):
+            call = decorator if isinstance(decorator, ast.Call) else None
+            if call is None or getattr(call.func, "id", getattr(call.func, "attr", None)) != "metric":
+                continue
+            try:
+                header = {k.arg: ast.literal_eval(k.value) for k in call.keywords}
+            except ValueError:
+                return None
+            if None in header or call.args:  # **header or positional arguments
+                return None
+            found.append((node.name, header))
+    return found or None
 
 
-def _load_module(path: Path) -> ModuleType:
+def _load_module(path: Path, text: str) -> ModuleType:
     # Named after the path and the content: an edited file is a new module, never the cached one.
-    name = f"{_MODULE_PREFIX}{path.parent.name}.{path.stem}_{_digest(str(path.resolve()), path.read_text())}"
+    name = f"{_MODULE_PREFIX}{path.parent.name}.{path.stem}_{_digest(str(path.resolve()), text)}"
     if name in sys.modules:
         return sys.modules[name]
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     try:
-        spec.loader.exec_module(module)
+        exec(compile(text, str(path), "exec"), module.__dict__)
     except Exception as e:
         del sys.modules[name]
         raise CalibraError(f"{path}: the metric's Python does not load ({type(e).__name__}: {e})") from e
     return module
 
 
+def _run_for_headers(path: Path, text: str) -> list[tuple[str, dict]]:
+    """What ``_headers`` cannot read: the file's ``@metric`` functions, run."""
+    module = _load_module(path, text)
+    return [(name, asdict(getattr(value, ATTRIBUTE))) for name, value in vars(module).items()
+            if hasattr(value, ATTRIBUTE) and getattr(value, "__module__", None) == module.__name__]
+
+
 def parse_python(path: Path) -> list[Macro]:
-    """The ``@metric`` functions of one Python file, as registry entries."""
-    module = _load_module(path)
+    """The ``@metric`` functions of one Python file, as registry entries. The headers are read
+    from the source, not run: a command whose metrics are materialised never imports a metric's
+    module (nor numpy); the kernel is loaded when first computed."""
+    text = path.read_text()
+    try:
+        tree = ast.parse(text, str(path))
+    except SyntaxError as e:
+        raise CalibraError(f"{path}: the metric's Python does not parse (line {e.lineno}: {e.msg})") from None
+    headers = _headers(path, tree) or _run_for_headers(path, text)
+    sources = [text, *(p.read_text() for p in calibra_sources(path, text)[1:])]
     found = []
-    for function in vars(module).values():
-        spec: MetricSpec | None = getattr(function, ATTRIBUTE, None)
-        if spec is None or getattr(function, "__module__", None) != module.__name__:
-            continue
+    for function, header in headers:
+        try:
+            spec = spec_of(header)
+        except (TypeError, ValueError) as e:
+            raise CalibraError(f"{path}: {function}'s @metric header: {e}") from None
         _check_placement(path, spec.analyzer, spec.table)
-        sources = [Path(p).read_text() for p in _calibra_sources(module)]
         found.append(Macro(
             name=spec.name, version=spec.version, analyzer=spec.analyzer, unit=spec.unit, better=spec.better,
             view=PYTHON_VIEW, args=spec.needs, description=spec.description, citation=spec.citation,
-            # The body is the file that defines it (inspect.getsource tokenised every file: half of
-            # the scan, on every command, warm or not).
-            negligible=float(spec.negligible), path=path, body=sources[0],
-            relative=spec.relative, table=spec.table, code_hash=_digest(*sources), kernel=function,
+            negligible=float(spec.negligible), path=path, body=text,
+            relative=spec.relative, table=spec.table, code_hash=_digest(*sources), function=function,
         ))
     return found
 
 
+@functools.cache
+def _kernel(path: Path, text: str, function: str) -> Callable:
+    return getattr(_load_module(path, text), function)
+
+
 def module_of(macro: Macro) -> ModuleType | None:
-    """The Python module a metric is defined in (None for a SQL macro)."""
-    return sys.modules.get(macro.kernel.__module__) if macro.kernel else None
+    """The Python module a metric is defined in, loaded (None for a SQL macro)."""
+    return _load_module(macro.path, macro.body) if macro.is_python else None
 
 
 def shipped() -> Path:

@@ -26,14 +26,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import duckdb
-import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from calibra.engine import bootstrap, catalog, kernels, memory
 from calibra.engine import workspace as ws
 from calibra.engine.macros import PYTHON_VIEW, Macro
 from calibra.errors import CalibraError
+from calibra.lazy import np, pa, pq
 from calibra.metrics.frames import DEFAULT_JERK_SIGMA, Constants, Options
 
 if TYPE_CHECKING:
@@ -185,10 +183,10 @@ class PythonPass:
         """
         ids, columns = [], {}
         in_flight: deque = deque()
-        sql_everyone = [m for m in everyone if m.kernel is None]
-        sql_dirty = [m for m in dirty_only if m.kernel is None]
-        everyone = [m for m in everyone if m.kernel is not None]
-        dirty_only = [m for m in dirty_only if m.kernel is not None]
+        sql_everyone = [m for m in everyone if not m.is_python]
+        sql_dirty = [m for m in dirty_only if not m.is_python]
+        everyone = [m for m in everyone if m.is_python]
+        dirty_only = [m for m in dirty_only if m.is_python]
         needs = {a for metric in sql_everyone + sql_dirty for a in metric.args}
         self.extra = ("camera_timestamps",) if "camera_timestamps" in needs else ()
         clocks: list[kernels.Chunk] = []  # chunks whose SQL macros are still to run

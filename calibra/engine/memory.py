@@ -5,10 +5,12 @@ after writing the per-episode table they held about 100 MB that no later step re
 the 1M-frame benchmark), which set the audit's peak. Both calls cost well under a millisecond.
 """
 
+from __future__ import annotations
+
 import ctypes
 import ctypes.util
 
-import pyarrow as pa
+from calibra.lazy import pa
 
 _libc_name = ctypes.util.find_library("c")
 try:

@@ -6,11 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-import pyarrow as pa
-
 from calibra.engine import kernels
 from calibra.engine import workspace as ws
+from calibra.lazy import np, pa
 from calibra.metrics.neighbours import pairs_and_nearest
 
 if TYPE_CHECKING:

@@ -1,5 +1,7 @@
 """The workspace layout (DESIGN.md) and writes that never leave a half-written file behind."""
 
+from __future__ import annotations
+
 import hashlib
 import json
 import os
@@ -7,8 +9,7 @@ import re
 import tempfile
 from pathlib import Path
 
-import pyarrow as pa
-import pyarrow.parquet as pq
+from calibra.lazy import pa, pq
 
 HOME_ENV = "CALIBRA_HOME"
 DEFAULT_HOME = "~/.cache/calibra"

@@ -32,12 +32,18 @@ class MetricSpec:
     table: str = "episode_metrics"  # episode_features for a vector per episode
 
 
-def metric(**header) -> Callable:
-    """Mark ``function(frames) -> values per episode`` as the definition of one metric."""
+def spec_of(header: dict) -> MetricSpec:
+    """A header as given to ``@metric``, checked."""
     spec = MetricSpec(**{**header, "needs": tuple(header.get("needs", ()))})
     unknown = set(spec.needs) - set(INPUTS)
     if unknown:
         raise ValueError(f"metric {spec.name}: needs {sorted(unknown)}, not one of {INPUTS}")
+    return spec
+
+
+def metric(**header) -> Callable:
+    """Mark ``function(frames) -> values per episode`` as the definition of one metric."""
+    spec = spec_of(header)
 
     def mark(function: Callable) -> Callable:
         setattr(function, ATTRIBUTE, spec)

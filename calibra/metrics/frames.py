@@ -6,11 +6,12 @@ derivatives several metrics take (the action velocity) are built once per chunk,
 metric.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 from functools import cached_property
 
-import numpy as np
-
+from calibra.lazy import np
 from calibra.metrics.kinematics import as_2d
 from calibra.metrics.response import Response, command_response
 from calibra.metrics.segments import Batch
@@ -52,7 +53,7 @@ class Frames:
 
     @classmethod
     def one(cls, timestamps=None, action=None, state=None, options: Options | None = None,
-            constants: Constants | None = None) -> "Frames":
+            constants: Constants | None = None) -> Frames:
         """One episode's arrays (timestamps default to frame numbers)."""
         action, state = (None if x is None else as_2d(x) for x in (action, state))
         length = next(len(x) for x in (timestamps, action, state) if x is not None)

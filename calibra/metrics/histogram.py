@@ -1,7 +1,8 @@
 """Histogram entropy per dimension over a fixed range, shared by the action and state entropies."""
 
-import numpy as np
+from __future__ import annotations
 
+from calibra.lazy import np
 from calibra.metrics import segments as sg
 from calibra.metrics.kinematics import as_2d
 from calibra.metrics.segments import Batch

@@ -1,7 +1,8 @@
 """Finite differences over measured frame intervals, the base of every motion metric."""
 
-import numpy as np
+from __future__ import annotations
 
+from calibra.lazy import np
 from calibra.metrics import segments as sg
 
 # A frame slower than this fraction of the episode's 95th-percentile speed is not moving.

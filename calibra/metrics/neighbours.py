@@ -1,7 +1,9 @@
 """Distances between episodes in the standardised space of the ``action_signature`` feature:
 near-duplicate pairs and each episode's nearest neighbour (the engine's pairs step)."""
 
-import numpy as np
+from __future__ import annotations
+
+from calibra.lazy import np
 
 SIGNATURE_POINTS = 32  # instants per episode in action_signature
 

@@ -11,10 +11,11 @@ is an immediate response in both readings, as in ``action_obs_lag`` with equal w
 command recorded at frame t moves the state into frame t + 1.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 
-import numpy as np
-
+from calibra.lazy import np
 from calibra.metrics import segments as sg
 from calibra.metrics.segments import Batch
 

@@ -5,10 +5,12 @@ frames (no Python loop per episode); the public ``compute_*`` functions are the 
 ``seg`` gives each row's episode number (0..E-1, non-decreasing).
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 from functools import cached_property
 
-import numpy as np
+from calibra.lazy import np
 
 MAD_TO_SIGMA = 1.4826  # MAD of a normal distribution times this is its standard deviation
 
@@ -23,14 +25,14 @@ class Batch:
     n: int  # the number of episodes, E
 
     @classmethod
-    def one(cls, x, t=None) -> "Batch":
+    def one(cls, x, t=None) -> Batch:
         x = np.asarray(x, dtype=np.float64)
         x = x[:, None] if x.ndim == 1 else x
         t = np.arange(x.shape[0], dtype=np.float64) if t is None else np.asarray(t, dtype=np.float64)
         return cls(t, x, np.zeros(x.shape[0], dtype=np.int64), 1)
 
     @classmethod
-    def stack(cls, ts: list, xs: list) -> "Batch":
+    def stack(cls, ts: list, xs: list) -> Batch:
         lengths = np.array([len(x) for x in xs], dtype=np.int64)
         seg = np.repeat(np.arange(len(xs)), lengths)
         width = xs[0].shape[1] if xs and xs[0].ndim == 2 else 0
@@ -39,7 +41,7 @@ class Batch:
         return cls(t, x, seg, len(xs))
 
     @cached_property
-    def derivative(self) -> "Batch":
+    def derivative(self) -> Batch:
         """d x / d t by first differences over the measured intervals, at the interval midpoints
         (computed once, however many metrics ask)."""
         d, td, sd = derivative(self.x, self.t, self.seg)
@@ -66,7 +68,7 @@ def counts(seg: np.ndarray, n: int) -> np.ndarray:
     return np.bincount(seg, minlength=n)
 
 
-def reduce(ufunc, values: np.ndarray, seg: np.ndarray, n: int, empty=np.nan) -> np.ndarray:
+def reduce(ufunc, values: np.ndarray, seg: np.ndarray, n: int, empty=float("nan")) -> np.ndarray:
     """ufunc.reduce of each episode's rows (axis 0); ``empty`` for an episode without rows."""
     shape = (n,) + values.shape[1:]
     out = np.full(shape, empty, dtype=np.float64)

@@ -1,6 +1,8 @@
 """Run one metric on one episode's arrays, through the registry's own definition."""
 
-import numpy as np
+from __future__ import annotations
+
+from calibra.lazy import np
 
 
 def compute(name: str, timestamps=None, action=None, state=None, fps: float | None = None,
@@ -35,7 +37,7 @@ def compute(name: str, timestamps=None, action=None, state=None, fps: float | No
     t = np.asarray(timestamps, dtype=np.float64)
     if fps is None:
         fps = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    if m.kernel is not None:
+    if m.is_python:
         one = Frames.one(t, action, state, Options(fps=fps, gripper_dims=tuple(gripper_dims)))
         ranges = {f"{role}_{e}": None if x is None else getattr(np, f"nan{fn}")(x, axis=0)
                   for role, x in (("action", one.action), ("state", one.state))
@@ -61,7 +63,7 @@ def _sql(m, registry, t, fps, frame_index):
     con = duckdb.connect()
     try:
         for other in registry.values():
-            if other.kernel is None:
+            if not other.is_python:
                 con.execute(other.body)
         con.register(m.view, table)
         value = con.sql(f"SELECT {m.call} FROM {m.view} GROUP BY episode_index").fetchall()[0][0]

@@ -3,6 +3,8 @@
 is built under a temporary name and renamed into place: recorded whole or not at all, and two
 runs at once are two folders."""
 
+from __future__ import annotations
+
 import os
 import secrets
 import shutil
@@ -10,10 +12,10 @@ import time
 from pathlib import Path
 
 import duckdb
-import pyarrow as pa
 
 from calibra import sqlfiles
 from calibra.engine import workspace as ws
+from calibra.lazy import pa
 
 TABLES = ("audit_runs", "metric_history", "check_results")
 SCHEMAS = {

@@ -4,25 +4,29 @@ Append-only, one Parquet file per record under ``<workspace>/outcomes`` (written
 temporary name, then renamed: a crash leaves no half record); the ``outcomes`` view in every
 catalog reads them."""
 
+from __future__ import annotations
+
+import functools
 import json
 import uuid
 from datetime import datetime, timezone
 from pathlib import Path
 
-import pyarrow as pa
-import pyarrow.parquet as pq
-
 from calibra import __version__
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.lazy import pa, pq
 
-SCHEMA = pa.schema([
-    ("recorded_at", pa.timestamp("us", tz="UTC")), ("dataset", pa.string()), ("source", pa.string()),
-    ("fingerprint", pa.string()), ("policy", pa.string()), ("measured", pa.float64()),
-    ("predicted", pa.float64()), ("predictor_version", pa.string()), ("reference", pa.string()),
-    ("features", pa.string()),
-    ("metric_means", pa.string()), ("note", pa.string()), ("calibra_version", pa.string()),
-])
+
+@functools.cache
+def schema() -> pa.Schema:
+    return pa.schema([
+        ("recorded_at", pa.timestamp("us", tz="UTC")), ("dataset", pa.string()), ("source", pa.string()),
+        ("fingerprint", pa.string()), ("policy", pa.string()), ("measured", pa.float64()),
+        ("predicted", pa.float64()), ("predictor_version", pa.string()), ("reference", pa.string()),
+        ("features", pa.string()),
+        ("metric_means", pa.string()), ("note", pa.string()), ("calibra_version", pa.string()),
+    ])
 
 
 def folder(home: Path) -> Path:
@@ -46,7 +50,7 @@ def record(home: Path, row: dict) -> Path:
     now = datetime.now(timezone.utc)
     full = {"recorded_at": now, "calibra_version": __version__, **row,
             "features": json.dumps(row["features"]), "metric_means": json.dumps(row.get("metric_means") or {})}
-    table = pa.Table.from_pylist([{k: full.get(k) for k in SCHEMA.names}], schema=SCHEMA)
+    table = pa.Table.from_pylist([{k: full.get(k) for k in schema().names}], schema=schema())
     path = folder(home) / f"{now:%Y%m%dT%H%M%S%f}-{uuid.uuid4().hex[:8]}.parquet"
     ws.write_parquet(path, table)
     return path

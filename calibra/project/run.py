@@ -15,7 +15,7 @@ from calibra.project import checks, history
 from calibra.project.checks import Facts, Result
 from calibra.project.config import DATASET_OPTIONS, DatasetSpec, Project
 from calibra.reports import references
-from calibra.reports.query import run_sql, run_user_sql
+from calibra.reports.query import fetch_rows, run_user_sql
 
 FAIL_ON = ("warn", "error")
 # The project's dataset options that say how to read the source (the rest pick columns or metric settings).
@@ -37,11 +37,11 @@ def _open(spec: DatasetSpec, home, on_step, engine=None) -> Dataset:
 def _previous(con, project: str, dataset: str) -> dict | None:
     if con is None:
         return None
-    rows = run_sql(con, catalog.render("project/previous_run"), {"project": project, "dataset": dataset}).to_pylist()
+    rows = fetch_rows(con, catalog.render("project/previous_run"), {"project": project, "dataset": dataset})
     if not rows:
         return None
-    metrics = run_sql(con, "SELECT * FROM metric_history WHERE run_id = $run AND dataset = $dataset",
-                      {"run": rows[0]["run_id"], "dataset": dataset}).to_pylist()
+    metrics = fetch_rows(con, "SELECT * FROM metric_history WHERE run_id = $run AND dataset = $dataset",
+                      {"run": rows[0]["run_id"], "dataset": dataset})
     return {"run": rows[0], "metrics": {m["metric"]: m for m in metrics}}
 
 
@@ -50,10 +50,10 @@ def _facts(ds: Dataset, spec: DatasetSpec, home, previous: dict | None) -> Facts
     keys = ds.info.get("macro_keys") or {}
     metrics = {r["metric"]: {**r, "macro_key": keys.get(r["metric"])} for r in ds.distribution()}
     certificate = ds.certify(reference, spec.policy, spec.control_mode)
-    flags = run_sql(ds.con, catalog.render("project/critical_flags")).to_pylist()
+    flags = fetch_rows(ds.con, catalog.render("project/critical_flags"))
     return Facts(
         metrics=metrics,
-        level=run_sql(ds.con, "SELECT * FROM dataset_level").to_pylist()[0],
+        level=fetch_rows(ds.con, "SELECT * FROM dataset_level")[0],
         score=ds.score(reference)["score"],
         verdict=certificate["verdict"],
         certify_failures=certificate["failures"],
@@ -67,7 +67,7 @@ def _facts(ds: Dataset, spec: DatasetSpec, home, previous: dict | None) -> Facts
 def _failing_episodes(ds: Dataset):
     def failing(metric: str, op: str, threshold: float):
         sql = catalog.render("project/failing_episodes", metric=metric, op=op)
-        rows = run_sql(ds.con, sql, {"threshold": threshold, "limit": 1_000_000}).to_pylist()
+        rows = fetch_rows(ds.con, sql, {"threshold": threshold, "limit": 1_000_000})
         return rows[: checks.SAMPLE_ROWS], len(rows)
 
     return failing

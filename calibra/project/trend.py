@@ -8,7 +8,7 @@ from pathlib import Path
 from calibra.engine import catalog
 from calibra.errors import BadInput, UnknownDataset
 from calibra.project import history
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 
 SPARKS = "▁▂▃▄▅▆▇█"
 _SINCE = re.compile(r"^(?P<n>\d+)(?P<unit>[hdw])$")
@@ -55,10 +55,10 @@ def trend(home: Path, dataset: str, metric: str | None = None, since: str | None
         if name is None:
             raise UnknownDataset(f"{dataset}: no recorded run of it (recorded: {', '.join(sorted(names))})")
         params = {"dataset": name, "project": project, "since": parse_since(since), "metric": metric}
-        rows = run_sql(con, catalog.render("project/trend", runs="runs"), params).to_pylist()
-        runs = run_sql(con, "SELECT run_id, started_at, score, verdict, n_episodes, computed_episodes FROM runs "
+        rows = fetch_rows(con, catalog.render("project/trend", runs="runs"), params)
+        runs = fetch_rows(con, "SELECT run_id, started_at, score, verdict, n_episodes, computed_episodes FROM runs "
                             "WHERE dataset = $d AND started_at >= $since ORDER BY started_at, run_id",
-                       {"d": name, "since": parse_since(since)}).to_pylist()
+                       {"d": name, "since": parse_since(since)})
     finally:
         con.close()
     if metric and not rows:

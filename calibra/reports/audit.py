@@ -7,7 +7,7 @@ from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.errors import BadInput
 from calibra.policies import POLICY_CHUNKS
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 
 OUTLIER_LIMIT = 25
 
@@ -20,7 +20,7 @@ def check_policy(policy: str | None) -> str | None:
 
 
 def _rows(cat: Catalog, report_sql: str, **params) -> list[dict]:
-    return run_sql(cat.con, catalog.render(f"reports/{report_sql}"), params).to_pylist()
+    return fetch_rows(cat.con, catalog.render(f"reports/{report_sql}"), params)
 
 
 def _clean(value):
@@ -72,8 +72,8 @@ def audit(cat: Catalog, outlier_limit: int = OUTLIER_LIMIT, policy: str | None =
         A dict with ``dataset``, ``timing``, ``metrics``, ``findings``, ``outliers``,
         ``materialisation``.
     """
-    timing = run_sql(cat.con, "SELECT * FROM timing").to_pylist()[0]
-    dataset_level = run_sql(cat.con, "SELECT * FROM dataset_level").to_pylist()[0]
+    timing = fetch_rows(cat.con, "SELECT * FROM timing")[0]
+    dataset_level = fetch_rows(cat.con, "SELECT * FROM dataset_level")[0]
     short = None
     if policy:
         chunk = POLICY_CHUNKS[policy]
@@ -81,7 +81,7 @@ def audit(cat: Catalog, outlier_limit: int = OUTLIER_LIMIT, policy: str | None =
         short = {"policy": policy, "chunk": chunk, "episodes": rows}
     metrics = _rows(cat, "audit_metrics")
     outliers = _rows(cat, "audit_outliers", limit=outlier_limit)
-    n_outliers = run_sql(cat.con, "SELECT count(*) AS n FROM outliers WHERE is_worse").to_pylist()[0]["n"]
+    n_outliers = fetch_rows(cat.con, "SELECT count(*) AS n FROM outliers WHERE is_worse")[0]["n"]
     return {
         "dataset": summary(cat),
         "timing": {k: _clean(v) for k, v in timing.items()},

@@ -2,18 +2,20 @@
 distribution over episodes, a per-episode strip of how far each episode stands out, and the
 action traces of the most flagged episodes. Geometry is computed here; the page is a template."""
 
+from __future__ import annotations
+
 import datetime
 import math
 
 import jinja2
-import numpy as np
 
 from calibra import __version__
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
+from calibra.lazy import np
 from calibra.reports.certify import finding_remedies
 from calibra.reports.profile import scalar_metrics
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows, run_sql
 
 HIST_W, HIST_H = 240, 70
 STRIP_CELL_H, STRIP_W, STRIP_MAX_COLUMNS = 9, 740, 300
@@ -59,7 +61,7 @@ def strip(cat: Catalog, metrics: list[dict]) -> dict:
     view (the one the outliers view filters) gives it."""
     columns = scalar_metrics(cat)
     episodes = run_sql(cat.con, "SELECT episode_index FROM episode_metrics ORDER BY 1")["episode_index"].to_numpy()
-    scores = run_sql(cat.con, catalog.render("reports/strip_scores")).to_pylist()
+    scores = fetch_rows(cat.con, catalog.render("reports/strip_scores"))
     worse = {(s["metric"], s["episode_index"]): s["worse_z"] for s in scores}
     better = {m["metric"]: m["better"] for m in metrics}
     rows = [m for m in columns if m in better and better[m] in ("lower", "higher")]
@@ -81,11 +83,11 @@ def strip(cat: Catalog, metrics: list[dict]) -> dict:
 
 
 def traces(cat: Catalog) -> list[dict]:
-    worst = run_sql(cat.con, catalog.render("reports/worst_episodes"), {"limit": TRACE_EPISODES}).to_pylist()
+    worst = fetch_rows(cat.con, catalog.render("reports/worst_episodes"), {"limit": TRACE_EPISODES})
     out = []
     for w in worst:
         sql = catalog.render("reports/episode_actions")
-        row = run_sql(cat.con, sql, {"episode": w["episode_index"]}).to_pylist()[0]
+        row = fetch_rows(cat.con, sql, {"episode": w["episode_index"]})[0]
         actions = np.array([a if a is not None else [] for a in row["actions"] or []], dtype=float)
         if actions.ndim != 2 or len(actions) < 2:
             continue
@@ -110,7 +112,7 @@ def history(cat: Catalog) -> list[dict]:
     has = cat.con.execute("SELECT count(*) FROM duckdb_views() WHERE view_name = 'metric_history'").fetchall()[0][0]
     if not has:
         return []
-    rows = run_sql(cat.con, catalog.render("reports/history_trend"), {"source": cat.info["source"]}).to_pylist()
+    rows = fetch_rows(cat.con, catalog.render("reports/history_trend"), {"source": cat.info["source"]})
     series: dict[str, list[dict]] = {}
     for r in rows:
         series.setdefault(r["metric"], []).append(r)

@@ -6,16 +6,18 @@ as far as they agree. Scored by leave-one-out: each outcome predicted by the mod
 others, before (the model in force) and after.
 """
 
+from __future__ import annotations
+
 import json
 from datetime import datetime, timezone
 from pathlib import Path
 
-import numpy as np
 from scipy.optimize import minimize
 from scipy.stats import spearmanr
 
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.lazy import np
 from calibra.project import outcomes as outcome_store
 from calibra.reports.audit import check_policy
 from calibra.reports.predict import CEILING, fitted_path, heuristic, heuristic_weights, model

@@ -7,14 +7,14 @@ integrity findings fail certification; their warnings warn. Against a reference,
 than the reference's 90th percentile (10th where higher is better) is a warning too.
 """
 
-import pyarrow as pa
+from __future__ import annotations
 
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.exit_codes import ExitCode
 from calibra.reports.audit import POLICY_CHUNKS
 from calibra.reports.profile import CONTROL_MODES, scalar_metrics
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows, rows_table
 from calibra.reports.tables import read_csv
 
 RULES_CSV = "reports/certify_rules.csv"
@@ -41,16 +41,13 @@ def _item(rule: str, metric, message: str, remediation: str, episodes=None, valu
 
 def run_rules(cat: Catalog, template: str, params: dict) -> list[dict]:
     """``sql/<template>.sql`` run with certify_rules.csv registered as the ``certify_rules`` table."""
-    cat.con.register("certify_rules", pa.Table.from_pylist(rules()))
-    try:
-        return run_sql(cat.con, catalog.render(template, metric_columns=scalar_metrics(cat)), params).to_pylist()
-    finally:
-        cat.con.unregister("certify_rules")
+    with rows_table(cat.con, "certify_rules", rules()):
+        return fetch_rows(cat.con, catalog.render(template, metric_columns=scalar_metrics(cat)), params)
 
 
 def findings(cat: Catalog, sources=FLAG_SOURCES) -> list[dict]:
     """The critical and warning flags certification reads besides its rules, from ``sources``."""
-    return run_sql(cat.con, catalog.render("reports/certify_findings"), {"sources": list(sources)}).to_pylist()
+    return fetch_rows(cat.con, catalog.render("reports/certify_findings"), {"sources": list(sources)})
 
 
 def _rule_items(rows: list[dict]) -> tuple[list[dict], list[dict]]:
@@ -122,7 +119,7 @@ def certify(cat: Catalog, reference: dict | None = None, policy: str | None = No
     failures += flag_failures
     warnings += flag_warnings
     if reference is not None:
-        means = run_sql(cat.con, catalog.render("reports/metric_means")).to_pylist()
+        means = fetch_rows(cat.con, catalog.render("reports/metric_means"))
         warnings += _reference_items(means, reference, cat.info["source"])
     if strict:
         failures, warnings = failures + warnings, []

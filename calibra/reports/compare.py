@@ -5,7 +5,7 @@ from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.reports import claims as registry
 from calibra.reports.profile import distribution
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 
 PRUNE_LIMIT = 10
 DATASET_LEVEL = ("near_duplicate_fraction", "short_episode_fraction")  # compared as dataset values
@@ -44,14 +44,14 @@ def _backing(found: list[dict], metric: str, reference: dict, reading: str):
 
 def _beyond(cat: Catalog, metric: str, edge: float, lower: bool) -> list[dict]:
     sql = catalog.render("reports/episodes_beyond", metric=metric, lower_is_better=lower)
-    return run_sql(cat.con, sql, {"edge": edge, "limit": PRUNE_LIMIT}).to_pylist()
+    return fetch_rows(cat.con, sql, {"edge": edge, "limit": PRUNE_LIMIT})
 
 
 def compare(cat: Catalog, reference: dict, claims: list[dict] | None = None) -> dict:
     """The comparison as plain data (what ``calibra compare --json`` prints)."""
     found = registry.load_all() if claims is None else claims
     mine = {r["metric"]: r for r in distribution(cat)}
-    level = run_sql(cat.con, "SELECT * FROM dataset_level").to_pylist()[0]
+    level = fetch_rows(cat.con, "SELECT * FROM dataset_level")[0]
     for name in DATASET_LEVEL:
         mine[name] = {"mean": level.get(name), "better": "lower", "negligible": 0.0}
     ref_metrics = dict(reference.get("metrics") or {})

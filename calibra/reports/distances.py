@@ -2,8 +2,11 @@
 Kolmogorov-Smirnov from quantile functions, KL and coverage from counts in shared bins, and the
 energy distance (with a permutation p-value) on bounded samples of whole vectors."""
 
-import numpy as np
+from __future__ import annotations
+
 from scipy.spatial.distance import cdist
+
+from calibra.lazy import np
 
 EPSILON = 1e-6  # added to every bin's share before KL, so an empty bin is a large cost, not infinite
 

@@ -8,7 +8,7 @@ from calibra.engine.open import Catalog
 from calibra.reports.audit import POLICY_CHUNKS
 from calibra.reports.certify import finding_remedies, findings, run_rules
 from calibra.reports.profile import CONTROL_MODES
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 
 LEROBOT_TOLERANCE_S = 1e-4  # LeRobotDataset's default tolerance_s
 VERDICTS = ("PASS", "WARN", "FAIL")
@@ -39,10 +39,10 @@ def episode_verdicts(cat: Catalog, episodes: list[int], policy: str | None = Non
                        "outcome": "fail" if f["severity"] == "critical" else "warn", "threshold": None,
                        "remediation": remedies.get(f["metric"], f"Investigate: {f['message']}"),
                        "message": f["message"]})
-    facts = {r["episode_index"]: r for r in run_sql(
+    facts = {r["episode_index"]: r for r in fetch_rows(
         cat.con, "SELECT e.episode_index, e.n_frames, m.median_dt_s, n.nearest_distance FROM episodes e "
                  "JOIN episode_metrics m USING (episode_index) LEFT JOIN episode_neighbours n USING (episode_index) "
-                 "WHERE list_contains($episodes, e.episode_index)", {"episodes": episodes}).to_pylist()}
+                 "WHERE list_contains($episodes, e.episode_index)", {"episodes": episodes})}
     out = []
     for e in episodes:
         mine = [c for c in checks if c["episode_index"] == e and c["outcome"] in ("fail", "warn")]

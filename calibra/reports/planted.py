@@ -1,12 +1,13 @@
 """How many of a generated dataset's planted defects the flags name (the demo's scorecard)."""
 
+from __future__ import annotations
+
 import json
 from pathlib import Path
 
-import pyarrow as pa
-
 from calibra.engine import catalog
-from calibra.reports.query import run_sql
+from calibra.lazy import pa
+from calibra.reports.query import fetch_rows
 
 MANIFEST = "calibra_defects.json"
 
@@ -22,6 +23,6 @@ def planted_recall(con, dataset_root: Path) -> list[dict]:
                         "kind": pa.array([r[1] for r in rows], pa.string())})
     con.register("planted", planted)
     try:
-        return run_sql(con, catalog.render("reports/planted_defects")).to_pylist()
+        return fetch_rows(con, catalog.render("reports/planted_defects"))
     finally:
         con.unregister("planted")

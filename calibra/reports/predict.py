@@ -22,7 +22,7 @@ from calibra.engine.open import Catalog
 from calibra.project import outcomes as outcome_store
 from calibra.reports import score as score_report
 from calibra.reports.audit import check_policy
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 from calibra.reports.tables import read_csv
 
 WEIGHTS_CSV = "reports/predict_weights.csv"
@@ -75,9 +75,9 @@ def features(cat: Catalog, policy: str | None, reference: dict | None = None,
         for m in dim["metrics"]:
             bad[m["metric"]] = None if not m["n_episodes"] else min(1.0, max(0.0, 1.0 - m["points"]))
             value[m["metric"]] = m["mean"]
-    row = run_sql(cat.con, "SELECT (SELECT count(*) FROM episodes) AS n, "
+    row = fetch_rows(cat.con, "SELECT (SELECT count(*) FROM episodes) AS n, "
                            "(SELECT avg((NOT success)::INT) FROM episodes) AS failed, "
-                           "(SELECT avg((nan_count > 0)::INT) FROM episode_metrics) AS nan").to_pylist()[0]
+                           "(SELECT avg((nan_count > 0)::INT) FROM episode_metrics) AS nan")[0]
     need = EPISODES_NEEDED[policy]
     bad["failed_demo_fraction"], value["failed_demo_fraction"] = row["failed"], row["failed"]
     bad["nan_episode_fraction"], value["nan_episode_fraction"] = row["nan"], row["nan"]

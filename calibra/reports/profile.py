@@ -6,7 +6,7 @@ from calibra import __version__
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.errors import BadInput
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 
 CONTROL_MODES = ("position", "velocity")
 
@@ -20,20 +20,20 @@ def check_control_mode(mode: str | None) -> str | None:
 
 def scalar_metrics(cat: Catalog) -> list[str]:
     """The episode_metrics columns that hold one number per episode."""
-    rows = run_sql(cat.con, "SELECT column_name, column_type FROM (DESCRIBE episode_metrics)").to_pylist()
+    rows = fetch_rows(cat.con, "SELECT column_name, column_type FROM (DESCRIBE episode_metrics)")
     return [r["column_name"] for r in rows if r["column_name"] != "episode_index" and "[]" not in r["column_type"]]
 
 
 def distribution(cat: Catalog) -> list[dict]:
     """Every metric's mean, 95% interval and 10th / 50th / 90th percentile over episodes."""
     sql = catalog.render("reports/metric_distribution", metric_columns=scalar_metrics(cat))
-    return run_sql(cat.con, sql).to_pylist()
+    return fetch_rows(cat.con, sql)
 
 
 def profile(cat: Catalog, name: str, control_mode: str | None = None, description: str | None = None) -> dict:
     """The reference profile of an open dataset, as plain data (what references/NAME.json holds)."""
     info = cat.info
-    level = run_sql(cat.con, "SELECT * FROM dataset_level").to_pylist()[0]
+    level = fetch_rows(cat.con, "SELECT * FROM dataset_level")[0]
     metrics = {}
     for row in distribution(cat):
         metrics[row.pop("metric")] = row

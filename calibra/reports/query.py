@@ -5,30 +5,57 @@ only the dataset's own folders (workspace, source, shipped references) and canno
 COPY and EXPORT, the statements that write files, are refused unless writes are allowed.
 """
 
+from __future__ import annotations
+
 import json
 import re
+from collections.abc import Callable
+from contextlib import contextmanager
 from pathlib import Path
 
 import duckdb
-import pyarrow as pa
 
 from calibra.engine import catalog
 from calibra.engine import workspace as ws
 from calibra.errors import QueryError
+from calibra.lazy import pa
 from calibra.resources import data_dir
 
 WRITING_STATEMENTS = {duckdb.StatementType.COPY, duckdb.StatementType.EXPORT}
 
 
-def run_sql(con: duckdb.DuckDBPyConnection, sql: str, params: dict | None = None) -> pa.Table:
-    """Run ``sql`` (with ``$name`` parameters) and return its rows; DuckDB's message on error."""
+def _fetch(con: duckdb.DuckDBPyConnection, sql: str, params: dict | None, fetch: Callable):
+    """``fetch(relation)`` of ``sql``'s result; None for a statement without one (SET); DuckDB's
+    message, as a QueryError, on error (raised as the query runs, which may be in ``fetch``)."""
     try:
         rel = con.sql(sql, params=params or None)
-        if rel is None:  # a statement without a result, such as SET
-            return pa.table({})
-        return rel.to_arrow_table()
+        return fetch(rel) if rel is not None else None
     except duckdb.Error as exc:
         raise QueryError(str(exc).strip()) from None
+
+
+def run_sql(con: duckdb.DuckDBPyConnection, sql: str, params: dict | None = None) -> pa.Table:
+    """Run ``sql`` (with ``$name`` parameters) and return its rows; DuckDB's message on error."""
+    table = _fetch(con, sql, params, lambda rel: rel.to_arrow_table())
+    return table if table is not None else pa.table({})
+
+
+def fetch_rows(con: duckdb.DuckDBPyConnection, sql: str, params: dict | None = None) -> list[dict]:
+    """``run_sql``'s rows as dicts, fetched by DuckDB itself: for reports that convert no array
+    (nor import pyarrow to do so)."""
+    rows = _fetch(con, sql, params, lambda rel: [dict(zip(rel.columns, r, strict=True)) for r in rel.fetchall()])
+    return rows or []
+
+
+@contextmanager
+def rows_table(con: duckdb.DuckDBPyConnection, name: str, rows: list[dict]):
+    """``rows`` (dicts with the same keys) as the temporary table ``name`` while the block runs,
+    typed by DuckDB from the values (no Arrow table: warm reports import no pyarrow)."""
+    con.execute(f"CREATE OR REPLACE TEMP TABLE {name} AS SELECT unnest($rows, recursive := true)", {"rows": rows})
+    try:
+        yield
+    finally:
+        con.execute(f"DROP TABLE IF EXISTS temp.{name}")
 
 
 def readable_folders(folder: Path, info: dict) -> list[str]:

@@ -7,16 +7,16 @@ curve starts where the reference's episodes stop: an episode as good as 90% of t
 scores full marks, one a whole curve-width worse scores none.
 """
 
+from __future__ import annotations
+
 import sys
 from urllib.parse import quote
-
-import pyarrow as pa
 
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.exit_codes import ExitCode
 from calibra.reports.profile import scalar_metrics
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows, rows_table
 from calibra.reports.tables import read_csv
 
 CURVES_CSV = "reports/score_curves.csv"
@@ -64,12 +64,9 @@ def run_on_curves(cat: Catalog, template: str, rows: list[dict]) -> list[dict]:
     """Run ``sql/<template>.sql`` (which includes episode_points) with ``rows`` as the score_curves
     table, over the curve metrics this dataset has."""
     present = set(scalar_metrics(cat))
-    cat.con.register("score_curves", pa.Table.from_pylist(rows))
-    try:
+    with rows_table(cat.con, "score_curves", rows):
         sql = catalog.render(template, metric_columns=[c["metric"] for c in rows if c["metric"] in present])
-        return run_sql(cat.con, sql).to_pylist()
-    finally:
-        cat.con.unregister("score_curves")
+        return fetch_rows(cat.con, sql)
 
 
 def score(cat: Catalog, reference: dict | None = None) -> dict:

@@ -3,7 +3,7 @@ the first one's connection under an alias the report's SQL names."""
 
 from calibra import sqlfiles
 from calibra.engine import workspace as ws
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 
 
 def side_by_side(first, second, alias: str, report: str) -> list[dict]:
@@ -11,7 +11,7 @@ def side_by_side(first, second, alias: str, report: str) -> list[dict]:
     con = first.con
     con.execute(f"ATTACH {sqlfiles.literal(second.workspace / ws.CATALOG_DB)} AS {alias} (READ_ONLY)")
     try:
-        return run_sql(con, sqlfiles.render(report)).to_pylist()
+        return fetch_rows(con, sqlfiles.render(report))
     finally:
         con.execute(f"DETACH {alias}")
 

@@ -17,16 +17,17 @@ Components, each a score in [0, 1] (1: no gap) and a level:
   1 / (1 + ln cross_ratio).
 """
 
-import math
+from __future__ import annotations
 
-import numpy as np
+import math
 
 from calibra.dataset import Dataset
 from calibra.engine import catalog
 from calibra.errors import BadInput
 from calibra.exit_codes import ExitCode
+from calibra.lazy import np
 from calibra.reports import distances, two_datasets
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 
 SIDES = ("sim", "real")
 # Each component's weight in the PAI (renormalised over the components that could be measured).
@@ -231,7 +232,7 @@ def nearest_episodes(sim: Dataset, real: Dataset, k: int) -> list[dict]:
     """The ``k`` sim episodes whose mean action sits nearest the real's (in the real's standard deviations)."""
     con = two_datasets.connect(sim, real, SIDES)
     try:
-        rows = run_sql(con, catalog.render("two_datasets/episode_action_means", side="sim")).to_pylist()
+        rows = fetch_rows(con, catalog.render("two_datasets/episode_action_means", side="sim"))
         real_summary = two_datasets.summaries(con, "real", "action")
         pairs = two_datasets.match(sim.info, real.info, "action", strict_names=True).pairs
     finally:

@@ -14,7 +14,8 @@ def _rows(name: str) -> tuple[dict, ...]:
     # A connection of its own: DuckDB's default one refuses a second thread's call (calibra serve).
     with duckdb.connect() as con:
         path = data_dir("sql") / name
-        return tuple(con.sql(f"SELECT * FROM read_csv('{path}', header = true)").to_arrow_table().to_pylist())
+        rel = con.sql(f"SELECT * FROM read_csv('{path}', header = true)")
+        return tuple(dict(zip(rel.columns, row, strict=True)) for row in rel.fetchall())
 
 
 def read_csv(name: str) -> list[dict]:

@@ -4,17 +4,19 @@ and per-dimension summaries, shared-bin counts and bounded frame samples, all co
 over the two `steps` views. Frames never become Python lists; only summaries and samples of a
 bounded size come back."""
 
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 
 import duckdb
-import numpy as np
 
 from calibra.dataset import Dataset
 from calibra.engine import catalog, kernels
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.lazy import np
 from calibra.reports.audit import episode_rates
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 
 PROBS = [i / 100 for i in range(101)]  # the quantile grid W1 and KS are read from (exact quantile_disc)
 BINS = 32
@@ -80,7 +82,7 @@ def summaries(con, side: str, role: str) -> dict[int, dict]:
     """0-based dimension -> n, lo, hi, mean, std and the quantile function q (at PROBS)."""
     sql = catalog.render("two_datasets/dimension_summary", side=side, role=role)
     return {int(r["d"]) - 1: {**r, "q": np.asarray(r["q"], dtype=np.float64)}
-            for r in run_sql(con, sql, {"probs": PROBS}).to_pylist()}
+            for r in fetch_rows(con, sql, {"probs": PROBS})}
 
 
 def bin_counts(con, side: str, role: str, dims: list[int], lows: list[float],
@@ -88,7 +90,7 @@ def bin_counts(con, side: str, role: str, dims: list[int], lows: list[float],
     """0-based dimension -> its counts in BINS bins over the given edges."""
     sql = catalog.render("two_datasets/dimension_bins", side=side, role=role)
     out = {d: np.zeros(BINS) for d in dims}
-    rows = run_sql(con, sql, {"dims": [d + 1 for d in dims], "lows": lows, "highs": highs, "bins": BINS}).to_pylist()
+    rows = fetch_rows(con, sql, {"dims": [d + 1 for d in dims], "lows": lows, "highs": highs, "bins": BINS})
     for r in rows:
         out[int(r["d"]) - 1][int(r["bin"])] += r["n"]
     return out
@@ -135,7 +137,7 @@ def median_length(ds: Dataset) -> float:
 
 def metric_means(ds: Dataset) -> dict[str, dict]:
     """metric -> its dataset mean and 95% interval (dataset_metrics)."""
-    rows = run_sql(ds.con, "SELECT metric, mean, ci_low, ci_high FROM dataset_metrics").to_pylist()
+    rows = fetch_rows(ds.con, "SELECT metric, mean, ci_low, ci_high FROM dataset_metrics")
     return {r["metric"]: r for r in rows}
 
 
@@ -144,8 +146,8 @@ RATE_FINDINGS = ("fps_unknown", "fps_estimated", "fps_differs")  # what landing 
 
 def rate_notes(ds: Dataset, side: str) -> list[str]:
     """What landing had to assume about a side's control rate, said where the rates are compared."""
-    rows = run_sql(ds.con, "SELECT message FROM findings WHERE \"check\" IN (SELECT unnest($checks))",
-                   {"checks": list(RATE_FINDINGS)}).to_pylist()
+    rows = fetch_rows(ds.con, "SELECT message FROM findings WHERE \"check\" IN (SELECT unnest($checks))",
+                   {"checks": list(RATE_FINDINGS)})
     return [f"{side}: {r['message'].replace('pass --fps', f'pass --{side}-option fps=HZ')}" for r in rows]
 
 

@@ -22,7 +22,7 @@ from calibra.reports import references
 from calibra.reports.audit import check_policy
 from calibra.reports.jsonable import to_json
 from calibra.reports.profile import check_control_mode
-from calibra.reports.query import run_sql
+from calibra.reports.query import fetch_rows
 from calibra.serve import readonly_sql
 from calibra.serve.workspace_view import WorkspaceView
 
@@ -146,7 +146,7 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S,
 
     def rows(name: str, sql: str, params: dict | None = None) -> list[dict]:
         with view.dataset(name) as (_, cursor):
-            return run_sql(cursor, sql, params).to_pylist()
+            return fetch_rows(cursor, sql, params)
 
     @app.get("/api/v1/datasets/{name}/flags", summary="What is wrong: the flags view")
     def flags(name: str, severity: str | None = None,

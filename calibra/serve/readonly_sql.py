@@ -9,14 +9,16 @@ And each query runs in a worker process of its own with its address space capped
 because DuckDB builds some results (a list per row, say) before any limit of its own applies.
 """
 
+from __future__ import annotations
+
 import sys
 import threading
 import time
 
 import duckdb
-import pyarrow as pa
 
 from calibra.errors import QueryError
+from calibra.lazy import pa
 
 ALLOWED = {duckdb.StatementType.SELECT}  # not EXPLAIN: EXPLAIN ANALYZE runs the statement it explains
 MEMORY_LIMIT = "1GB"  # per dataset database (and for the in-memory one): a query cannot take the machine

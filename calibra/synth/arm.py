@@ -7,9 +7,11 @@ clock with sub-millisecond jitter, as a real recorder's do. Defects are planted 
 and listed in ``Episode.defects`` so tests can check that an audit names them.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 
-import numpy as np
+from calibra.lazy import np
 
 TASKS = ("pick the red cube", "place the cube in the bin", "open the drawer")
 

@@ -6,18 +6,17 @@ meta/ is copied with the per-episode lengths and totals brought in line with the
 is linked, not copied.
 """
 
+from __future__ import annotations
+
 import json
 import os
 import shutil
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
-
 from calibra.adapters import lerobot_layout as layout
 from calibra.errors import BadInput
+from calibra.lazy import np, pa, pq
 
 # A spike moves one action dimension by this fraction of its range over the episode.
 SPIKE_FRACTION_OF_RANGE = 0.25

@@ -1,10 +1,11 @@
 """Simulated episodes written as HDF5 the way robomimic / Isaac Lab and ALOHA record them."""
 
+from __future__ import annotations
+
 import json
 from pathlib import Path
 
-import numpy as np
-
+from calibra.lazy import np
 from calibra.synth.arm import Episode
 
 

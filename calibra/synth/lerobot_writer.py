@@ -1,13 +1,13 @@
 """Write simulated episodes as a LeRobot v2.1 dataset (one Parquet file per episode)."""
 
+from __future__ import annotations
+
 import json
 from pathlib import Path
 
-import numpy as np
-import pyarrow as pa
-
 from calibra.adapters import lerobot_layout as layout
 from calibra.engine import workspace as ws
+from calibra.lazy import np, pa
 from calibra.synth.arm import Episode
 
 IMAGE_KEY = "observation.images.front"

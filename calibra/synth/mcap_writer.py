@@ -1,10 +1,11 @@
 """Simulated episodes written as ROS 2 MCAP bags: sensor_msgs/JointState state, a
 Float64MultiArray command topic, optionally a camera topic, with mcap-ros2-support's writer."""
 
+from __future__ import annotations
+
 from pathlib import Path
 
-import numpy as np
-
+from calibra.lazy import np
 from calibra.synth.arm import Episode
 
 _HEADER = """================================================================================

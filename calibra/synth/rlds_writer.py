@@ -1,13 +1,14 @@
 """Simulated episodes written as an RLDS / TFDS dataset folder, with TFDS's own feature spec and
 Example serializer (no TensorFlow needed) and Calibra's TFRecord framing."""
 
+from __future__ import annotations
+
 import io
 import json
 from pathlib import Path
 
-import numpy as np
-
 from calibra.adapters.tfrecord import write_records
+from calibra.lazy import np
 from calibra.synth.arm import Episode
 
 

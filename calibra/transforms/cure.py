@@ -2,11 +2,14 @@
 grid) and trim (static ends). Each takes and returns numpy arrays; calibra.transforms.cure_dataset
 applies them to a landed dataset."""
 
-import numpy as np
+from __future__ import annotations
+
 from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator, interp1d
 from scipy.ndimage import median_filter
 from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation, Slerp
+
+from calibra.lazy import np
 
 REMEDIES = ("smooth", "interpolate", "trim")
 WINDOW_S = 0.25  # the default smoothing window: a quarter second, longer than a spike, shorter than a reach

@@ -2,15 +2,15 @@
 uniform grid and trimmed of its static ends (calibra.transforms.cure), written as LeRobot v3.0 or
 one .npz per episode with cure_manifest.json, then audited against the source."""
 
+from __future__ import annotations
+
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-
-import numpy as np
-import pyarrow as pa
 
 from calibra.dataset import Dataset
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.lazy import np, pa
 from calibra.transforms import cure as cure_steps
 from calibra.transforms import output
 from calibra.transforms.episode_arrays import EpisodeArrays, episodes

@@ -1,12 +1,13 @@
 """What the transforms read: each episode's clock, actions and states as numpy arrays, in one
 ordered pass over the steps view (image columns are never selected)."""
 
-from dataclasses import dataclass
+from __future__ import annotations
 
-import numpy as np
+from dataclasses import dataclass
 
 from calibra.dataset import Dataset
 from calibra.engine import kernels
+from calibra.lazy import np
 
 
 @dataclass

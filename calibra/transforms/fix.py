@@ -7,19 +7,19 @@ carrying a flag of a given severity) and the video features whose files are not 
 audits the output and counts, check by check, the findings before and after.
 """
 
+from __future__ import annotations
+
 import json
 import os
 import shutil
 import time
 from pathlib import Path
 
-import pyarrow as pa
-import pyarrow.parquet as pq
-
 from calibra.adapters import lerobot_layout as layout
 from calibra.dataset import Dataset
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.lazy import pa, pq
 from calibra.transforms import output
 from calibra.transforms.videos import missing_videos, mostly_missing
 

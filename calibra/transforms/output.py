@@ -1,15 +1,16 @@
 """Where a transform writes: a temporary folder beside its --out, renamed to it only once the
 dataset and its manifest are both there, so an interrupted run leaves nothing that looks finished."""
 
+from __future__ import annotations
+
 import os
 import shutil
 from contextlib import contextmanager
 from pathlib import Path
 
-import numpy as np
-
 from calibra.coreset.export import check_destination
 from calibra.engine import workspace as ws
+from calibra.lazy import np
 
 
 def check_new(out: Path) -> Path:

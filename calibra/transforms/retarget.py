@@ -2,8 +2,11 @@
 [dx, dy, dz, droll, dpitch, dyaw] in the previous pose's frame (intrinsic XYZ, radians), the
 gripper dimensions carried over; and the way back, which measures the round-trip drift."""
 
-import numpy as np
+from __future__ import annotations
+
 from scipy.spatial.transform import Rotation
+
+from calibra.lazy import np
 
 QUAT_ORDERS = ("xyzw", "wxyz")
 EULER = "XYZ"  # upper case: intrinsic rotations in scipy

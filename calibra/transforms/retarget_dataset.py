@@ -3,14 +3,14 @@ first seven values, or the state landed from --obs-key-pos / --obs-key-quat) tur
 local-frame deltas, written as LeRobot v3.0 (then audited) or one .npz per episode, with the
 round-trip drift measured on every episode."""
 
-from pathlib import Path
+from __future__ import annotations
 
-import numpy as np
-import pyarrow as pa
+from pathlib import Path
 
 from calibra.dataset import Dataset
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
+from calibra.lazy import np, pa
 from calibra.transforms import episode_arrays, output
 from calibra.transforms import retarget as math_
 from calibra.transforms.retarget import QUAT_ORDERS

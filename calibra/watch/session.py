@@ -7,16 +7,18 @@ Events go to ``emit(kind, data)``: started, waiting (a file is not finished: sai
 and reason), verdict, error (the folder could not be landed as it stands), stale, summary.
 """
 
+from __future__ import annotations
+
 import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import duckdb
-import pyarrow as pa
 
 from calibra.dataset import open_dataset
 from calibra.errors import CalibraError
+from calibra.lazy import pa
 from calibra.reports.episode_verdict import LEROBOT_TOLERANCE_S, drop_command
 from calibra.watch import files
 

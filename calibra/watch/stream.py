@@ -6,11 +6,12 @@ or the end of one, ``{"episode": 3, "end": true}``; a frame of a new episode, or
 input, also ends the one before. ``task`` may come on any line of an episode.
 """
 
+from __future__ import annotations
+
 import json
 
-import numpy as np
-
 from calibra.errors import BadInput
+from calibra.lazy import np
 from calibra.synth.arm import Episode
 from calibra.synth.lerobot_writer import LeRobotV21Writer
 

@@ -64,7 +64,7 @@ def test_spark_gives_duckdbs_values_on_a_real_dataset(name, spark, tmp_path):
         fps = ds.info["fps"]
         steps = ds.sql("SELECT episode_index, frame_index, timestamp, camera_timestamps::DOUBLE[] AS camera_timestamps "
                        "FROM steps").to_arrow()
-        sql_metrics = [n for n, m in registry.scan().items() if m.kernel is None]
+        sql_metrics = [n for n, m in registry.scan().items() if not m.is_python]
         duck = ds.sql(f"SELECT episode_index, {', '.join(sql_metrics)} FROM episode_metrics").to_dicts()
     got = _spark_metrics(spark, steps, fps, tmp_path)
     assert set(got) == set(sql_metrics)

@@ -4,12 +4,12 @@ generated data. Real-data equality is in tests/integration/test_real_lerobot.py.
 import json
 import math
 import shutil
-from pathlib import Path
 
 import pytest
 
 import calibra
 from calibra.engine import macros
+from calibra.engine.open import open_catalog
 from calibra.errors import CalibraError
 from calibra.resources import data_dir
 from tests import reference
@@ -26,7 +26,7 @@ def test_registry_is_built_by_scanning_and_documents_every_macro():
         assert m.description and m.citation and m.unit
         assert m.better in ("lower", "higher", "none")
         assert len(m.code_hash) == 16
-        if m.kernel is None:
+        if not m.is_python:
             assert m.path.suffix == ".sql" and f"MACRO {m.name}(" in m.body
         else:  # a Python metric: its header is its decorator, its file is named after it
             assert m.path.suffix == ".py" and m.view == "frames" and f"def {m.name}(" in m.body
@@ -34,7 +34,7 @@ def test_registry_is_built_by_scanning_and_documents_every_macro():
 
 def test_a_python_metrics_code_hash_covers_the_calibra_code_it_uses():
     ldlj = macros.scan()["ldlj"]
-    used = {Path(p).name for p in macros._calibra_sources(macros.module_of(ldlj))}
+    used = {p.name for p in macros.calibra_sources(ldlj.path)}
     assert {"ldlj.py", "segments.py", "kinematics.py", "frames.py"} <= used
 
 
@@ -114,3 +114,30 @@ def test_camera_lag_reads_per_camera_timestamp_columns(make_dataset):
     with calibra.open(root) as ds:
         lags = ds.sql("SELECT camera_lag_std FROM episode_metrics")["camera_lag_std"].to_list()
     assert all(0.003 < lag < 0.007 for lag in lags)  # std of the mean of a constant and N(0, 0.01): 0.005
+
+
+def test_a_python_metric_that_does_not_load_is_named_when_it_runs(make_dataset, tmp_path):
+    root = tmp_path / "macros"
+    shutil.copytree(data_dir("macros"), root)
+    path = root / "smoothness" / "ldlj.py"
+    path.write_text(path.read_text().replace("import numpy as np", "import numpy as np\nimport not_a_module"))
+    assert "ldlj" in macros.scan(root)  # its header is read without running the file
+    with pytest.raises(CalibraError, match="ldlj.py: the metric's Python does not load") as info:
+        open_catalog(str(make_dataset(n_episodes=2)), macro_dir=root)
+    assert "not_a_module" in str(info.value)
+    path.write_text("def ldlj(:\n")
+    with pytest.raises(CalibraError, match=r"ldlj.py: the metric's Python does not parse \(line 1"):
+        macros.scan(root)
+
+
+def test_a_header_that_is_not_plain_literals_is_read_by_running_its_file(tmp_path):
+    (tmp_path / "temporal").mkdir()
+    (tmp_path / "temporal" / "clock_span.py").write_text(
+        "from calibra.metrics.define import metric\n"
+        "UNIT = 's'\n\n"
+        "@metric(name='clock_span', version=1, analyzer='temporal', unit=UNIT, better='none',\n"
+        "        needs=('timestamp',), description='last minus first timestamp')\n"
+        "def clock_span(f):\n"
+        "    return f.t[-1:] - f.t[:1]\n")
+    found = macros.scan(tmp_path)["clock_span"]
+    assert found.unit == "s" and found.is_python and found.kernel.__name__ == "clock_span"

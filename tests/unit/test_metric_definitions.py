@@ -108,7 +108,7 @@ def test_a_chunk_of_episodes_equals_one_episode_at_a_time():
     chunk = Frames(b.t, b.x, np.concatenate(ss), b.seg, b.n, Options(fps=30.0))
     chunk.constants = Constants(np.min(b.x, 0), np.max(b.x, 0), np.min(chunk.state, 0), np.max(chunk.state, 0))
     for m in macros.scan().values():
-        if m.kernel is None or m.relative:  # relative: the episode alone has other ranges
+        if not m.is_python or m.relative:  # relative: the episode alone has other ranges
             continue
         together = np.asarray(m.kernel(chunk), dtype=np.float64).reshape(b.n, -1)
         alone = np.array([np.ravel(metrics.compute(m.name, timestamps=t, action=x, state=s, fps=30.0))

@@ -26,7 +26,7 @@ def test_the_duckdb_export_gives_the_materialised_values(make_dataset):
     con.register("steps", steps)
     view, *metrics = export(registry.scan(), "duckdb", fps)
     con.execute(view.sql)
-    assert {e.name for e in metrics} == {n for n, m in registry.scan().items() if m.kernel is None}
+    assert {e.name for e in metrics} == {n for n, m in registry.scan().items() if not m.is_python}
     for e in metrics:
         for episode, value in con.sql(e.sql).fetchall():
             want = materialised[episode][e.name]
