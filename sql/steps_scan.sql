@@ -8,4 +8,4 @@ SELECT
     CAST({{ columns.state }} AS FLOAT[]) AS state,
     CAST({{ columns.get("camera_timestamps", "NULL") }} AS DOUBLE[]) AS camera_timestamps{% for c in extra_columns %},
     {{ c | ident }}{% endfor %}
-FROM read_parquet({{ files | sql_list }}, union_by_name = {{ union_by_name }})
+FROM read_parquet({{ files_glob | literal if files_glob else files | sql_list }}, union_by_name = {{ union_by_name }})

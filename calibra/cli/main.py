@@ -3,6 +3,7 @@ with only the command asked for, so a command imports only what it needs)."""
 
 import ctypes
 import importlib
+import os
 import sys
 from typing import Annotated
 
@@ -85,6 +86,10 @@ def _tune_malloc() -> None:
         return  # not glibc
     libc.mallopt(-3, 64 << 20)  # M_MMAP_THRESHOLD: blocks under 64 MB come from the heap
     libc.mallopt(-1, 128 << 20)  # M_TRIM_THRESHOLD: keep up to 128 MB free before trimming
+    # Arrow's buffers from glibc too, which memory.release() can trim: its default pool (mimalloc)
+    # kept what it freed, 56 MB more at the peak of a 10 M-frame audit (566 against 510 MB), and
+    # was no faster on a million frames. Read when pyarrow loads; a user's own choice stands.
+    os.environ.setdefault("ARROW_DEFAULT_MEMORY_POOL", "system")
 
 
 def run() -> None:

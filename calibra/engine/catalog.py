@@ -6,6 +6,7 @@ templates over the landed files; the database is built under a temporary name an
 
 from __future__ import annotations
 
+import glob
 import hashlib
 import os
 from pathlib import Path
@@ -34,11 +35,31 @@ METRIC_VIEWS = ("episode_metrics", "episode_features", "dataset_metrics", "near_
 
 render = sqlfiles.render
 
+# Beyond this many files the steps view reads them through a glob that matches exactly those
+# files: DuckDB holds about 7 KB for each file a view names (140 MB at 20,000 files, measured on
+# the benchmark's 10 M frames), a glob almost nothing. Fewer files are named one by one, so that
+# a file a recorder is still writing beside them is never read.
+GLOB_BEYOND_FILES = 2000
+
+
+def files_glob(files: list[str]) -> str | None:
+    """A glob pattern whose matches are exactly ``files`` (all at one depth under their common
+    folder, all .parquet), where there are more than GLOB_BEYOND_FILES of them; else None."""
+    if len(files) <= GLOB_BEYOND_FILES or not all(f.endswith(".parquet") for f in files):
+        return None
+    root = Path(os.path.commonpath(files))
+    depths = {len(Path(f).relative_to(root).parts) for f in files}
+    if len(depths) != 1:
+        return None
+    pattern = str(root.joinpath(*["*"] * (depths.pop() - 1), "*.parquet"))
+    return pattern if sorted(glob.glob(pattern)) == sorted(files) else None
+
 
 def view_context(folder: Path, info: dict) -> dict:
     return {
         "folder": folder,
         "files": info["steps"]["files"],
+        "files_glob": files_glob(info["steps"]["files"]),
         "columns": info["steps"]["columns"],
         "extra_columns": info["steps"]["extra_columns"],
         "union_by_name": "true" if info["steps"].get("union_by_name", True) else "false",

@@ -23,6 +23,7 @@ import importlib.util
 import os
 import re
 import sys
+import threading
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -201,20 +202,24 @@ def _headers(path: Path, tree: ast.Module) -> list[tuple[str, dict]] | None:
     return found or None
 
 
+_LOADING = threading.RLock()  # the engine's worker threads ask for kernels at once
+
+
 def _load_module(path: Path, text: str) -> ModuleType:
     # Named after the path and the content: an edited file is a new module, never the cached one.
     name = f"{_MODULE_PREFIX}{path.parent.name}.{path.stem}_{_digest(str(path.resolve()), text)}"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    try:
-        exec(compile(text, str(path), "exec"), module.__dict__)
-    except Exception as e:
-        del sys.modules[name]
-        raise CalibraError(f"{path}: the metric's Python does not load ({type(e).__name__}: {e})") from e
-    return module
+    with _LOADING:  # else a second thread could take the module from sys.modules half run
+        if name in sys.modules:
+            return sys.modules[name]
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        try:
+            exec(compile(text, str(path), "exec"), module.__dict__)
+        except Exception as e:
+            del sys.modules[name]
+            raise CalibraError(f"{path}: the metric's Python does not load ({type(e).__name__}: {e})") from e
+        return module
 
 
 def _run_for_headers(path: Path, text: str) -> list[tuple[str, dict]]:

@@ -158,7 +158,8 @@ class PythonPass:
         if len(files) <= FILES_PER_SCAN or self.info["steps"].get("union_by_name", True):
             return None
         context = catalog.view_context(self.folder, self.info)
-        return [{**context, "files": files[i: i + FILES_PER_SCAN]} for i in range(0, len(files), FILES_PER_SCAN)]
+        return [{**context, "files": files[i: i + FILES_PER_SCAN], "files_glob": None}
+                for i in range(0, len(files), FILES_PER_SCAN)]
 
     def _read(self, episodes, ordered):
         for chunk in kernels.read_chunks(self.con, self.roles, episodes, ordered=ordered, extra=self.extra,
@@ -245,7 +246,9 @@ class PythonPass:
                 return new
         ids, columns = self.run(episodes, everyone, dirty_only, dirty, constants, with_moments, chunks=chunks)
         memory.release()  # the chunks' and the metrics' temporaries
-        return _python_frame(ids, columns, frame_metrics, moments=with_moments)
+        table = _python_frame(ids, columns, frame_metrics, moments=with_moments)
+        memory.release()  # the per-chunk parts, now one column each (70 MB at 20,000 episodes)
+        return table
 
     def compute(self, chunk, everyone, dirty_only, dirty, constants, with_moments) -> dict[str, kernels.Column]:
         shared: dict = {}  # float64 copies and Frames, for every metric of this chunk

@@ -1,8 +1,9 @@
 """Hand memory the engine has freed back to the operating system between its steps.
 
-Arrow's allocator (mimalloc) and glibc's keep freed pages for reuse; after the frames pass and
-after writing the per-episode table they held about 100 MB that no later step reuses (measured on
-the 1M-frame benchmark), which set the audit's peak. Both calls cost well under a millisecond.
+Arrow's memory pool and glibc keep freed pages for reuse; after the frames pass and after
+writing the per-episode table they held about 100 MB that no later step reuses (measured on the
+1M-frame benchmark), which set the audit's peak. The command gives Arrow glibc's allocator (see
+calibra.cli.main), which the trim reaches. Both calls cost well under a millisecond.
 """
 
 from __future__ import annotations

@@ -68,6 +68,9 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         report, constants, metrics = materialise(con, folder, registry, info, on_step, engine)
         memory.release()
         catalog.define_constants(con, folder, info, constants)
+        # Only the signature from here on: the other columns (a third of the table) go first.
+        metrics = metrics.select([c for c in ("episode_index", pairs.FEATURE) if c in metrics.columns])
+        memory.release()
         pairs.write_pairs(folder, metrics)
         del metrics
         memory.release()  # the distance blocks and the Parquet reader's buffers

@@ -105,6 +105,9 @@ def write_json(path: Path, data) -> None:
     write_text(path, json.dumps(data, indent=2, default=str))
 
 
+ROW_GROUP_BYTES = 16 * 2**20
+
+
 def write_parquet(path: Path, table: pa.Table, metadata: dict | None = None) -> None:
     if metadata:
         existing = table.schema.metadata or {}
@@ -113,9 +116,12 @@ def write_parquet(path: Path, table: pa.Table, metadata: dict | None = None) -> 
     # No dictionary for list columns (vectors of floats): it never pays there, and building it took
     # 40 MB for the per-episode table of 2,000 episodes, and the file came out 8% larger.
     dictionary = [f.name for f in table.schema if not (pa.types.is_list(f.type) or pa.types.is_large_list(f.type))]
+    # The writer holds a row group's encoded columns until the group ends: 65 MB for the 100 MB
+    # per-episode table of 20,000 episodes as one group, 19 MB in groups of 2,000 (measured).
+    rows = max(1, int(ROW_GROUP_BYTES * table.num_rows / table.nbytes)) if table.nbytes else None
     tmp = _temp_beside(path)
     try:
-        pq.write_table(table, tmp, use_dictionary=dictionary)
+        pq.write_table(table, tmp, use_dictionary=dictionary, row_group_size=rows)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -4,6 +4,8 @@ generated data. Real-data equality is in tests/integration/test_real_lerobot.py.
 import json
 import math
 import shutil
+import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -141,3 +143,21 @@ def test_a_header_that_is_not_plain_literals_is_read_by_running_its_file(tmp_pat
         "    return f.t[-1:] - f.t[:1]\n")
     found = macros.scan(tmp_path)["clock_span"]
     assert found.unit == "s" and found.is_python and found.kernel.__name__ == "clock_span"
+
+
+def test_kernels_asked_for_by_several_threads_at_once_are_whole(tmp_path):
+    # The engine's worker threads load a metric's module on first use: none may see it half run.
+    root = tmp_path / "macros"
+    shutil.copytree(data_dir("macros"), root)
+    for path in root.glob("*/*.py"):  # fresh module names: nothing loaded yet
+        path.write_text("__import__('time').sleep(0.02)  # a slow import\n" + path.read_text())
+    python = [m for m in macros.scan(root).values() if m.is_python]
+    start = threading.Barrier(4)
+
+    def kernels():
+        start.wait()
+        return [m.kernel.__name__ for m in python]
+
+    with ThreadPoolExecutor(4) as pool:
+        results = [f.result() for f in [pool.submit(kernels) for _ in range(4)]]
+    assert results == [[m.function for m in python]] * 4

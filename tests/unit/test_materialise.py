@@ -1,6 +1,7 @@
 """Incremental materialisation: what is reused and what is recomputed (issue 2, part 5)."""
 
 import shutil
+from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
@@ -220,3 +221,27 @@ def test_files_read_a_group_at_a_time_give_the_same_tables(make_dataset, tmp_pat
     assert groups and all(g == 5 for g in groups)  # 9 episode files, 2 to a query
     assert grouped.column_names == whole.column_names
     assert [c for c in whole.column_names if grouped[c].to_pylist() != whole[c].to_pylist()] == []
+
+
+def test_many_files_are_read_through_a_glob_that_matches_exactly_them(make_dataset, tmp_path, monkeypatch):
+    # A view naming each of 20,000 files held 140 MB in DuckDB; a glob matching just them, almost
+    # nothing. The rows are the same; a stray file beside them keeps the files named one by one.
+    from calibra.engine import catalog
+
+    root = make_dataset(n_episodes=5, seed=3)
+    cat = open_catalog(str(root), workspace=tmp_path / "named")
+    named = cat.con.sql("SELECT * FROM steps ORDER BY episode_index, frame_index").fetchall()
+    files = cat.info["steps"]["files"]
+    cat.close()
+    monkeypatch.setattr(catalog, "GLOB_BEYOND_FILES", 1)
+    pattern = catalog.files_glob(files)
+    assert pattern is not None and pattern.endswith("*.parquet") and "'" not in pattern
+    cat = open_catalog(str(root), workspace=tmp_path / "globbed")
+    view = cat.con.sql("SELECT sql FROM duckdb_views() WHERE view_name = 'steps'").fetchall()[0][0]
+    assert pattern in view and files[0] not in view
+    assert cat.con.sql("SELECT * FROM steps ORDER BY episode_index, frame_index").fetchall() == named
+    cat.close()
+    (Path(files[0]).parent / "stray.parquet").write_bytes(b"not one of the episodes")
+    assert catalog.files_glob(files) is None
+    monkeypatch.setattr(catalog, "GLOB_BEYOND_FILES", len(files))
+    assert catalog.files_glob(files) is None  # as many files as the limit: named
