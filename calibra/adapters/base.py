@@ -9,6 +9,11 @@ from pathlib import Path
 
 from calibra.lazy import pa
 
+# Files per DuckDB query over a dataset's files: DuckDB holds each file's reader state until its
+# scan ends (20,000 files in one scan of the frames peaked 100 MB higher, and ran 3 s longer, than
+# in groups of 2,000; the landing's per-episode counts, 206 MB against 106 MB).
+FILES_PER_QUERY = 2000
+
 CRITICAL, WARNING, INFO = "critical", "warning", "info"
 
 

@@ -19,6 +19,7 @@ from calibra.adapters import lerobot_layout as layout
 from calibra.adapters import lerobot_videos
 from calibra.adapters.base import (
     CRITICAL,
+    FILES_PER_QUERY,
     INFO,
     WARNING,
     Feature,
@@ -265,9 +266,14 @@ def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action
                         for s in schemas),
         union_by_name="true" if union_by_name else "false",
     )
-    # One row per (episode, file): rows of shards of files are the rows of all files, re-sorted.
-    rows = _mapped(mapper, functools.partial(frames_query, sql), files)
-    return sorted(rows, key=lambda r: (r[0], r[1])) if mapper else rows  # the query orders one shard's rows
+    # One row per (episode, file): rows of shards of files (the mapper's, else groups of
+    # FILES_PER_QUERY) are the rows of all files, re-sorted (the query orders one shard's rows).
+    query = functools.partial(frames_query, sql)
+    if mapper is not None:
+        rows = _mapped(mapper, query, files)
+    else:
+        rows = [r for i in range(0, len(files), FILES_PER_QUERY) for r in query(files[i: i + FILES_PER_QUERY])]
+    return sorted(rows, key=lambda r: (r[0], r[1])) if mapper or len(files) > FILES_PER_QUERY else rows
 
 
 def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str | None = None,

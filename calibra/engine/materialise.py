@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 
 import duckdb
 
+from calibra.adapters.base import FILES_PER_QUERY
 from calibra.engine import bootstrap, catalog, kernels, memory
 from calibra.engine import workspace as ws
 from calibra.engine.macros import PYTHON_VIEW, Macro
@@ -44,9 +45,6 @@ CLOCK_VIEW = "step_intervals"  # SQL macros over it run per chunk of the frames 
 CACHE_BYTES = 64 * 2**20  # beyond, reading the frames again costs less than holding them
 # Threads computing Python metrics, one per core (at most four: beyond, DuckDB's reading is the limit).
 WORKERS = max(1, min(4, os.cpu_count() or 1))
-# Files per query of the frames pass: DuckDB holds each file's reader state until its scan ends
-# (20,000 files in one scan peaked 100 MB higher, and ran 3 s longer, than in groups of 2,000).
-FILES_PER_SCAN = 2000
 # Frames per query of the SQL macros over the clock: few queries, and a few MB of clock each
 # (262144 held 35 MB more at the pass's peak than 65536, for no measurable time).
 CLOCK_FRAMES = 65536
@@ -151,15 +149,15 @@ class PythonPass:
             yield from self._read(episodes, ordered=True)
 
     def scans(self) -> list[dict] | None:
-        """The steps view's files in groups of FILES_PER_SCAN, each group read by a query of its
+        """The steps view's files in groups of FILES_PER_QUERY, each group read by a query of its
         own; None (one query over the view) for few files, or files whose schemas differ (a
         group might then lack a column that only the whole set binds)."""
         files = self.info["steps"]["files"] if self.info else []
-        if len(files) <= FILES_PER_SCAN or self.info["steps"].get("union_by_name", True):
+        if len(files) <= FILES_PER_QUERY or self.info["steps"].get("union_by_name", True):
             return None
         context = catalog.view_context(self.folder, self.info)
-        return [{**context, "files": files[i: i + FILES_PER_SCAN], "files_glob": None}
-                for i in range(0, len(files), FILES_PER_SCAN)]
+        return [{**context, "files": files[i: i + FILES_PER_QUERY], "files_glob": None}
+                for i in range(0, len(files), FILES_PER_QUERY)]
 
     def _read(self, episodes, ordered):
         for chunk in kernels.read_chunks(self.con, self.roles, episodes, ordered=ordered, extra=self.extra,

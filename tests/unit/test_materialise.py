@@ -213,7 +213,7 @@ def test_files_read_a_group_at_a_time_give_the_same_tables(make_dataset, tmp_pat
         groups.append(None if found is None else len(found))
         return found
 
-    monkeypatch.setattr(materialise, "FILES_PER_SCAN", 2)
+    monkeypatch.setattr(materialise, "FILES_PER_QUERY", 2)
     monkeypatch.setattr(materialise.PythonPass, "scans", scans)
     cat = open_catalog(str(root), workspace=tmp_path / "grouped")
     grouped = pq.read_table(cat.folder / "episode_metrics.parquet")
@@ -245,3 +245,12 @@ def test_many_files_are_read_through_a_glob_that_matches_exactly_them(make_datas
     assert catalog.files_glob(files) is None
     monkeypatch.setattr(catalog, "GLOB_BEYOND_FILES", len(files))
     assert catalog.files_glob(files) is None  # as many files as the limit: named
+
+
+def test_the_landing_counts_frames_a_group_of_files_at_a_time_with_the_same_episodes(make_dataset, monkeypatch):
+    from calibra.adapters import lerobot
+
+    root = make_dataset(n_episodes=5, defects={"dropped_frames": 0.4}, seed=4)
+    whole = lerobot.land(root, str(root)).episodes
+    monkeypatch.setattr(lerobot, "FILES_PER_QUERY", 2)  # 5 episode files: three queries
+    assert lerobot.land(root, str(root)).episodes.equals(whole)
