@@ -24,6 +24,7 @@ STRONG = 0.8  # a pair correlating this closely is a command and its response, n
 MIN_FRAMES = 8  # fewer frames give a cross-correlation of a handful of products: no pairing
 MIN_MOVING = 0.25  # the share of steps a command and a state must change on to be paired
 BLOCK_BYTES = 32 << 20  # the cross-correlations of a block of episodes held at once
+LOCKED = 0.25  # an interval within this many periods of a whole number sits on the recorder's grid
 
 
 @dataclass
@@ -38,7 +39,7 @@ class Response:
     rows: np.ndarray  # (n,) steps in the episode
     starts: np.ndarray  # (n,) each episode's first row in ``command`` and ``state_step``
     command: np.ndarray  # (steps, Da) the action at each step's end frame (a velocity command's value)
-    state_step: np.ndarray  # (steps, Ds) s[t + 1] - s[t]
+    state_step: np.ndarray  # (steps, Ds) s[t + 1] - s[t], per period where the step spans dropped frames
 
 
 def fast_length(n: int) -> int:
@@ -65,13 +66,35 @@ def _zscore(x: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
         return np.nan_to_num(centred / np.where(std > 0, std, np.inf)[seg])  # NaN rows: their episode is dropped
 
 
+def elapsed_periods(t: np.ndarray, seg: np.ndarray, n: int, fps: float) -> np.ndarray:
+    """(steps,) how many of its episode's shortest steps each step spans, in an episode whose
+    every interval sits on a whole number of periods of the nominal rate (within LOCKED), as a
+    recorder that drops frames leaves them; 1 everywhere else. A clock whose stamps wander
+    (jitter, not drops) gives intervals between whole periods: those are not read as drops, for
+    the frames themselves came at the rate."""
+    dt, dts = sg.diff(t, seg)
+    if not dt.size or not fps > 0:
+        return np.ones(dt.size)
+    periods = dt * fps
+    whole = np.rint(periods)
+    on_grid = (whole >= 1) & (np.abs(periods - whole) <= LOCKED)
+    locked = sg.reduce(np.minimum, on_grid.astype(np.float64), dts, n, 1.0) > 0
+    unit = sg.reduce(np.minimum, np.maximum(whole, 1.0), dts, n, 1.0)  # a steady rate below the nominal is no drop
+    return np.where(locked[dts], np.maximum(whole, 1.0) / unit[dts], 1.0)
+
+
 def command_response(actions: Batch, states: Batch, fps: float) -> Response:
     """Each episode's pairing of action to state dimensions, by FFT cross-correlation (each
     episode at an FFT length of its own: a value depends on its episode's frames alone). Takes the
-    Frames' batches, whose steps the other metrics of the chunk share."""
+    Frames' batches, whose steps the other metrics of the chunk share. Steps across dropped frames
+    count per period (elapsed_periods): over a step of k periods the state moves k times as far
+    for one command, which read as a weaker pairing and a command offset."""
     action, state, seg, n = actions.x, states.x, actions.seg, actions.n
     action_step, steps_seg = actions.steps
     state_step, _ = states.steps
+    spans = elapsed_periods(actions.t, seg, n, fps)
+    if (spans != 1).any():
+        action_step, state_step = action_step / spans[:, None], state_step / spans[:, None]
     command = sg.rows(action[1:], seg[1:] == seg[:-1])
     da, ds = action.shape[1], state.shape[1]
     # Rows 0..da-1 of the command block are the action itself, da..2da-1 its step.

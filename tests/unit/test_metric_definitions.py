@@ -173,3 +173,24 @@ def test_unpaired_values_do_not_depend_on_the_episodes_beside_them():
     apart = [np.concatenate(x) for x in zip(run([0, 1]), run([2, 3]), strict=True)]
     for whole, parts in zip(together, apart, strict=True):
         assert np.array_equal(whole, parts, equal_nan=True)
+
+
+def test_a_step_across_dropped_frames_counts_per_period_not_per_row():
+    # Over a step of k periods the state moves k times as far for one command: read per row, 40%
+    # of frames dropped left no pairing at all (NULL offset and lag); per period it pairs as before.
+    from calibra.metrics.response import elapsed_periods
+
+    registry = macros.scan()
+    a, s = delta_commands(length=400, seed=1)
+    t = np.arange(len(a)) / 50.0
+    keep = np.sort(np.r_[0, np.random.default_rng(0).choice(np.arange(1, len(a)), size=239, replace=False)])
+    dropped = Frames.one(timestamps=t[keep], action=a[keep], state=s[keep], options=Options(fps=50.0))
+    assert float(registry["command_offset"].kernel(dropped)[0]) < 0.1  # its negligible difference
+    assert float(registry["action_obs_lag"].kernel(dropped)[0]) == 1
+    spans = elapsed_periods(t[keep], np.zeros(keep.size, dtype=np.int64), 1, 50.0)
+    assert np.array_equal(spans, np.diff(keep).astype(float))
+    # A clock whose stamps wander by up to 0.45 of a period: no frame was dropped, none is read so.
+    jittered = t + np.random.default_rng(1).uniform(-0.009, 0.009, t.size)
+    assert (elapsed_periods(jittered, np.zeros(t.size, dtype=np.int64), 1, 50.0) == 1).all()
+    # A steady rate below the nominal (every other frame kept throughout) is no drop either.
+    assert (elapsed_periods(t[::2], np.zeros(t[::2].size, dtype=np.int64), 1, 50.0) == 1).all()
