@@ -183,7 +183,7 @@ def calibra_sources(path: Path, text: str | None = None) -> list[Path]:
     return list(seen)
 
 
-def _headers(path: Path, tree: ast.Module) -> list[tuple[str, dict]] | None:
+def _headers(tree: ast.Module) -> list[tuple[str, dict]] | None:
     """(function, header) for each ``@metric(...)`` function of a file, read without running it;
     None when a decorator is not plain literals (the file is then run to read it)."""
     found = []
@@ -238,7 +238,7 @@ def parse_python(path: Path) -> list[Macro]:
         tree = ast.parse(text, str(path))
     except SyntaxError as e:
         raise CalibraError(f"{path}: the metric's Python does not parse (line {e.lineno}: {e.msg})") from None
-    headers = _headers(path, tree) or _run_for_headers(path, text)
+    headers = _headers(tree) or _run_for_headers(path, text)
     sources = [text, *(p.read_text() for p in calibra_sources(path, text)[1:])]
     found = []
     for function, header in headers:
