@@ -5,8 +5,6 @@ import json
 import subprocess
 import sys
 
-import pytest
-
 PROBE = """
 import json, sys
 from calibra.cli.entry import run
@@ -19,12 +17,12 @@ print(json.dumps(sorted(m for m in ("numpy", "pyarrow", "polars", "scipy") if m 
 """
 
 
-@pytest.mark.parametrize("command", ["audit", "score", "certify", "predict"])
-def test_a_warm_report_imports_no_array_library(make_dataset, command):
+def test_warm_reports_import_no_array_library(make_dataset):
     root = make_dataset(n_episodes=4)
     run = lambda *args: subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True)  # noqa: E731
     cold = run("audit", str(root), "--json")
     assert "numpy" in json.loads(cold.stderr.splitlines()[-1])  # the first audit computes the metrics
-    warm = run(command, str(root), "--json")
-    assert json.loads(warm.stdout)  # a real report
-    assert json.loads(warm.stderr.splitlines()[-1]) == []
+    for command in ("audit", "score", "certify", "predict"):
+        warm = run(command, str(root), "--json")
+        assert json.loads(warm.stdout), command  # a real report
+        assert json.loads(warm.stderr.splitlines()[-1]) == [], command
