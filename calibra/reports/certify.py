@@ -40,7 +40,7 @@ def _item(rule: str, metric, message: str, remediation: str, episodes=None, valu
 
 
 def run_rules(cat: Catalog, template: str, params: dict) -> list[dict]:
-    """``sql/<template>.sql`` run with certify_rules.csv registered as the ``certify_rules`` table."""
+    """``sql/<template>.sql`` run with certify_rules.csv as the temporary ``certify_rules`` table."""
     with rows_table(cat.con, "certify_rules", rules()):
         return fetch_rows(cat.con, catalog.render(template, metric_columns=scalar_metrics(cat)), params)
 
