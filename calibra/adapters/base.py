@@ -14,6 +14,11 @@ from calibra.lazy import pa
 # in groups of 2,000; the landing's per-episode counts, 206 MB against 106 MB).
 FILES_PER_QUERY = 2000
 
+
+def file_groups(files: list, size: int) -> list[list]:
+    """``files`` in consecutive groups of ``size``, in order (one empty group for none)."""
+    return [files[i: i + size] for i in range(0, len(files), size)] or [[]]
+
 CRITICAL, WARNING, INFO = "critical", "warning", "info"
 
 

@@ -59,7 +59,7 @@ def view_context(folder: Path, info: dict) -> dict:
     return {
         "folder": folder,
         "files": info["steps"]["files"],
-        "files_glob": files_glob(info["steps"]["files"]),
+        "files_glob": None,  # the files named one by one (define_landing's steps view may glob them)
         "columns": info["steps"]["columns"],
         "extra_columns": info["steps"]["extra_columns"],
         "union_by_name": "true" if info["steps"].get("union_by_name", True) else "false",
@@ -117,7 +117,7 @@ def macro_rows(macros: dict[str, Macro]) -> pa.Table:
 
 def define_landing(con: duckdb.DuckDBPyConnection, folder: Path, info: dict, macros: dict[str, Macro]) -> None:
     """Create the landing views, load every macro and the metrics_catalog table."""
-    context = view_context(folder, info)
+    context = {**view_context(folder, info), "files_glob": files_glob(info["steps"]["files"])}
     for view in LANDING_VIEWS:
         con.execute(render(view, **context))
     for macro in macros.values():

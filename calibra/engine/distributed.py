@@ -19,6 +19,7 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from calibra.adapters.base import file_groups
 from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.lazy import np, pq
@@ -71,8 +72,7 @@ class RayEngine:
 
     def file_shards(self, items: list) -> list[list]:
         """Landing's per-file work cut into tasks of ``files_per_task`` files, in order."""
-        step = max(1, self.files_per_task)
-        return [items[i:i + step] for i in range(0, len(items), step)] or [[]]
+        return file_groups(items, max(1, self.files_per_task))
 
     def imap(self, function, shards: list[list]):
         """``function`` on each shard as a Ray task, the results yielded in order as they are needed

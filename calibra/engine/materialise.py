@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 
 import duckdb
 
-from calibra.adapters.base import FILES_PER_QUERY
+from calibra.adapters.base import FILES_PER_QUERY, file_groups
 from calibra.engine import bootstrap, catalog, kernels, memory
 from calibra.engine import workspace as ws
 from calibra.engine.macros import PYTHON_VIEW, Macro
@@ -156,8 +156,7 @@ class PythonPass:
         if len(files) <= FILES_PER_QUERY or self.info["steps"].get("union_by_name", True):
             return None
         context = catalog.view_context(self.folder, self.info)
-        return [{**context, "files": files[i: i + FILES_PER_QUERY], "files_glob": None}
-                for i in range(0, len(files), FILES_PER_QUERY)]
+        return [{**context, "files": group} for group in file_groups(files, FILES_PER_QUERY)]
 
     def _read(self, episodes, ordered):
         for chunk in kernels.read_chunks(self.con, self.roles, episodes, ordered=ordered, extra=self.extra,
