@@ -6,6 +6,7 @@ import functools
 
 import duckdb
 
+from calibra.reports.query import fetch_rows
 from calibra.resources import data_dir
 
 
@@ -14,8 +15,7 @@ def _rows(name: str) -> tuple[dict, ...]:
     # A connection of its own: DuckDB's default one refuses a second thread's call (calibra serve).
     with duckdb.connect() as con:
         path = data_dir("sql") / name
-        rel = con.sql(f"SELECT * FROM read_csv('{path}', header = true)")
-        return tuple(dict(zip(rel.columns, row, strict=True)) for row in rel.fetchall())
+        return tuple(fetch_rows(con, f"SELECT * FROM read_csv('{path}', header = true)"))
 
 
 def read_csv(name: str) -> list[dict]:
