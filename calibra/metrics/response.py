@@ -79,8 +79,9 @@ def elapsed_periods(t: np.ndarray, seg: np.ndarray, n: int, fps: float) -> np.nd
     whole = np.rint(periods)
     on_grid = (whole >= 1) & (np.abs(periods - whole) <= LOCKED)
     locked = sg.reduce(np.minimum, on_grid.astype(np.float64), dts, n, 1.0) > 0
-    unit = sg.reduce(np.minimum, np.maximum(whole, 1.0), dts, n, 1.0)  # a steady rate below the nominal is no drop
-    return np.where(locked[dts], np.maximum(whole, 1.0) / unit[dts], 1.0)
+    whole = np.maximum(whole, 1.0)
+    unit = sg.reduce(np.minimum, whole, dts, n, 1.0)  # a steady rate below the nominal is no drop
+    return np.where(locked[dts], whole / unit[dts], 1.0)
 
 
 def command_response(actions: Batch, states: Batch, fps: float) -> Response:
