@@ -24,6 +24,8 @@ STRONG = 0.8  # a pair correlating this closely is a command and its response, n
 MIN_FRAMES = 8  # fewer frames give a cross-correlation of a handful of products: no pairing
 MIN_MOVING = 0.25  # the share of steps a command and a state must change on to be paired
 BLOCK_BYTES = 32 << 20  # the cross-correlations of a block of episodes held at once
+OFFSET_WINDOW_S = 0.25  # command_offset fits the state's motion over windows this long
+HELD_SD = 3.0  # a standstill further out than this, in deviations of the command, is a held command
 LOCKED = 0.25  # an interval within this many periods of a whole number sits on the recorder's grid
 
 
@@ -188,14 +190,22 @@ def _pair(ids, n_fft, out, z_command, z_state, steps_seg, moving, varied, max_la
                             np.nan)
 
 
-def command_offsets(resp: Response) -> np.ndarray:
+def command_offsets(resp: Response, fps: float = 0.0) -> np.ndarray:
     """(n, Da): for each action dimension read as a velocity command whose pair correlates at
     least STRONG, the constant the command carries that the state does not follow, in
-    standard deviations of the command over the episode: fit step = alpha + beta * command at the
-    pair's lag, and the offset is -alpha / beta (the command at which the state stands still).
-    NaN where the pair is weak or a position target."""
+    standard deviations of the command over the episode: fit the state's motion over a window
+    of OFFSET_WINDOW_S = alpha + beta * the command summed over the same window, at the pair's
+    lag, and the offset is -alpha / beta per step (the command at which the state stands still).
+    NaN where the pair is weak or a position target.
+
+    A window, not a step: a hand that follows its command through a spring (a mocap weld, a
+    servo loop) answers one command over several steps, so step against step the fitted gain is
+    too small, and in an episode whose commands do not average 0 (a reach in one direction) the
+    shortfall reads as an intercept, a bias the clean data does not have. Summed over a window
+    longer than the response the gain is whole."""
     n, da = resp.r.shape
     out = np.full((n, da), np.nan)
+    window = max(1, int(round(OFFSET_WINDOW_S * fps))) if fps > 0 else 1
     for j in range(da):
         k = resp.pair_lag[:, j]
         use = np.flatnonzero((resp.r[:, j] >= STRONG) & resp.velocity[:, j] & (resp.state_dim[:, j] >= 0)
@@ -203,20 +213,44 @@ def command_offsets(resp: Response) -> np.ndarray:
         if not use.size:
             continue
         # The command and the state step it answers, k steps on, every used episode's pairs end to
-        # end: sums by reduceat, each episode's over its own rows (no padding whose length would
-        # change the rounding with the episodes beside it).
+        # end: sums by reduceat, each episode's over its own rows (no padding or running sum whose
+        # rounding would change with the episodes beside it).
         length = resp.rows[use] - k[use]
         bounds = np.r_[0, np.cumsum(length)[:-1]]
         seg = np.repeat(np.arange(use.size), length)
         at = resp.starts[use][seg] + np.arange(length.sum()) - bounds[seg]
         x = resp.command[at, j]
         y = resp.state_step[at + k[use][seg], resp.state_dim[use, j][seg]]
-        mx = np.add.reduceat(x, bounds) / length
-        my = np.add.reduceat(y, bounds) / length
-        dx = x - mx[seg]
-        var = np.add.reduceat(dx**2, bounds) / length
+        dx = x - (np.add.reduceat(x, bounds) / length)[seg]
+        step_sd = np.sqrt(np.add.reduceat(dx**2, bounds) / length)
+        # Each episode's windows: at most a third of its pairs long, so there are enough of them.
+        width = np.clip(np.minimum(window, length // 3), 1, None)
+        windows = length - width + 1
+        w_bounds = np.r_[0, np.cumsum(windows)[:-1]]
+        w_seg = np.repeat(np.arange(use.size), windows)
+        first = bounds[w_seg] + np.arange(windows.sum()) - w_bounds[w_seg]
+        wx, wy = np.zeros(first.size), np.zeros(first.size)
+        for d in range(int(width.max())):
+            inside = d < width[w_seg]
+            wx += np.where(inside, x[np.minimum(first + d, x.size - 1)], 0.0)
+            wy += np.where(inside, y[np.minimum(first + d, y.size - 1)], 0.0)
+        mx = np.add.reduceat(wx, w_bounds) / windows
+        my = np.add.reduceat(wy, w_bounds) / windows
+        wdx = wx - mx[w_seg]
+        var = np.add.reduceat(wdx**2, w_bounds) / windows
+        # The standstill command is read where the episode's windows pass through it: a reach that
+        # commands one direction throughout never stands still, and extrapolating its line to a
+        # standstill it never shows turns a small error in the gain into a large offset.
+        low = np.minimum.reduceat(wx, w_bounds)
+        high = np.maximum.reduceat(wx, w_bounds)
         with np.errstate(invalid="ignore", divide="ignore"):
-            beta = np.add.reduceat(dx * (y - my[seg]), bounds) / length / var
+            beta = np.add.reduceat(wdx * (wy - my[w_seg]), w_bounds) / windows / var
             alpha = my - beta * mx
-            out[use, j] = np.where((var > 0) & (beta != 0), -alpha / beta / np.sqrt(var), np.nan)
+            still = -alpha / beta  # the windowed command at which the state stands still
+            offset = still / width / step_sd
+            # A standstill many deviations out is a command held while the state rests against a
+            # limit (a gripper squeezed shut): its level is the grip, not a bias.
+            seen = ((var > 0) & (beta != 0) & (step_sd > 0) & (still >= low) & (still <= high)
+                    & (np.abs(offset) <= HELD_SD))
+            out[use, j] = np.where(seen, offset, np.nan)
     return out

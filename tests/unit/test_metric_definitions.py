@@ -145,6 +145,33 @@ def test_command_offset_recovers_a_constant_bias():
     assert np.isnan(metrics.compute_command_offset(a, a, fps=50))  # equal widths: a position target
 
 
+def test_command_offset_reads_a_spring_response_and_ignores_a_held_command():
+    # A hand that follows its command through a spring (velocity = 0.7 of the last + 0.3 of the
+    # command) on a reach that commands one direction on average: fitted step against step, the
+    # gain came out short and the mean command read as an offset of 0.2.
+    rng = np.random.default_rng(0)
+    length = 300
+    a = np.zeros((length, 3))
+    for t in range(1, length):
+        a[t] = 0.9 * a[t - 1] + rng.normal(0, 0.3, 3)
+    a += [0.8, -0.5, 0.3]
+    v = np.zeros((length, 3))
+    for t in range(1, length):
+        v[t] = 0.7 * v[t - 1] + 0.3 * a[t - 1]
+    s = np.c_[np.cumsum(v, axis=0) * 0.01, np.minimum(np.arange(length) / 20.0, 1.0)]
+    assert metrics.compute_command_offset(a, s, fps=50) < 0.1
+    assert metrics.compute_command_offset(a + 0.5 * a.std(axis=0), s, fps=50) == pytest.approx(0.5, abs=0.1)
+    # A gripper squeezed shut: its command held near 1 with a little noise, the fingers still at
+    # their limit save the noise. Its standstill is the grip, many deviations out: not an offset.
+    grip = 1.0 + rng.normal(0, 0.05, length)
+    fingers = np.r_[0.0, np.cumsum(grip[:-1] - 1.0) * 0.01]
+    from calibra.metrics.response import command_offsets
+
+    resp = Frames.one(action=np.c_[a, grip], state=np.c_[s, fingers], options=Options(fps=50.0)).response
+    assert resp.velocity[0, 3] and resp.state_dim[0, 3] == 4  # the grip is paired with the fingers
+    assert np.isnan(command_offsets(resp, 50.0)[0, 3])
+
+
 def test_unpaired_stuck_joint_ignores_rest_and_limits():
     a, s = delta_commands()
     low, high = s.min(axis=0), s.max(axis=0)
