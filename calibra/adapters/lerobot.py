@@ -107,13 +107,22 @@ def _is_image_column(field: pa.Field) -> bool:
 def read_schemas(files: list[Path]) -> list[tuple[pa.Schema | None, str | None]]:
     """Each file's schema, or the error reading it (a map step: the engine may run it on shards)."""
 
+    distinct: list[pa.Schema] = []
+
     def read(p: Path):
         try:
             # Without the key-value metadata (LeRobot's copy of info.json in every file): nothing
             # here reads it, and 20,000 copies of it held 250 MB.
-            return pq.read_schema(p).remove_metadata(), None
+            schema = pq.read_schema(p).remove_metadata()
         except Exception as exc:  # pyarrow raises several kinds for a damaged file
             return None, str(exc)
+        # One object per distinct schema: a dataset's files nearly always share one, and 20,000
+        # copies of it took the footers from 95 to 182 MB (measured at 20,000 files).
+        for known in distinct[-8:]:  # the last few: files of a schema come together
+            if known.equals(schema):
+                return known, None
+        distinct.append(schema)
+        return schema, None
 
     return [read(p) for p in files]  # one after another: threads were slower (measured 5x)
 
@@ -331,7 +340,7 @@ def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str
     )
     has_ts = all("timestamp" in s.names for s in schemas.values())
     # Binding union_by_name reads every footer again on every query: only pay it when files differ.
-    union_by_name = len({s.to_string(show_schema_metadata=False) for s in schemas.values()}) > 1
+    union_by_name = len({s.to_string(show_schema_metadata=False) for s in {id(s): s for s in schemas.values()}.values()}) > 1
 
     try:
         rows = _episode_frames(files, schemas.values(), fps, has_ts, action, state, union_by_name, mapper)

@@ -257,7 +257,8 @@ def frames_for(chunk: Chunk, needs: tuple[str, ...], options: Options, constants
 
 @dataclass
 class Column:
-    """One chunk's values of a metric: (E,) or (E, k) float64, and which episodes hold one."""
+    """One chunk's values of a metric: (E,) or (E, k) float64 (a feature's float32 where its kernel
+    says so), and which episodes hold one."""
 
     values: np.ndarray
     valid: np.ndarray
@@ -279,14 +280,15 @@ class Column:
                  for p, rows in zip(parts, blocks, strict=True)]
         if not blocks:
             return pa.array([], pa.list_(pa.float64()))
+        kind = pa.float32() if all(rows.dtype == np.float32 for rows in blocks) else pa.float64()
         if len({rows.shape[1] for rows in blocks}) == 1:  # the usual case: one copy of the values, not three
             rows, valid = (blocks[0], masks[0]) if len(blocks) == 1 else (np.concatenate(blocks), np.concatenate(masks))
             offsets = pa.array(np.arange(len(valid) + 1, dtype=np.int32) * rows.shape[1])
-            return pa.ListArray.from_arrays(offsets, pa.array(rows.reshape(-1), pa.float64()), mask=pa.array(~valid))
+            return pa.ListArray.from_arrays(offsets, pa.array(rows.reshape(-1), kind), mask=pa.array(~valid))
         arrays = []
         for rows, valid in zip(blocks, masks, strict=True):
             offsets = pa.array(np.arange(len(valid) + 1, dtype=np.int32) * rows.shape[1])
-            arrays.append(pa.ListArray.from_arrays(offsets, pa.array(rows.reshape(-1), pa.float64()),
+            arrays.append(pa.ListArray.from_arrays(offsets, pa.array(rows.reshape(-1), kind),
                                                    mask=pa.array(~valid)))
         return pa.concat_arrays(arrays)
 
@@ -321,11 +323,15 @@ def moments(chunk: Chunk, cache: dict | None = None) -> dict[str, Column]:
 
 
 def _column(values: np.ndarray, usable: np.ndarray, vector: bool) -> Column:
-    """One metric's values on its usable episodes, back onto every episode of the chunk."""
-    values = np.asarray(values, dtype=np.float64)
+    """One metric's values on its usable episodes, back onto every episode of the chunk. A feature
+    vector its kernel returns as float32 stays float32 (kept to the end of the pass and stored so);
+    everything else is float64."""
+    values = np.asarray(values)
+    keep32 = vector and values.dtype == np.float32
+    values = values if keep32 else values.astype(np.float64, copy=False)
     rows = np.flatnonzero(usable)
     width = values.reshape(len(rows), -1).shape[1] if vector and len(rows) else (0 if vector else None)
-    full = np.full((usable.size, width) if vector else usable.size, np.nan)
+    full = np.full((usable.size, width) if vector else usable.size, np.nan, dtype=values.dtype)
     if len(rows):
         full[rows] = values.reshape(len(rows), -1) if vector else values
     return Column(full, usable.copy())

@@ -21,10 +21,10 @@ FEATURE = "action_signature"
 
 
 def _matrix(column: pa.Array) -> np.ndarray:
-    """A list column as an (episodes, width) matrix at its longest width: NaN rows where NULL or
-    of another width."""
+    """A list column as an (episodes, width) matrix at its longest width, in the column's float
+    type (standardising makes the float64 copy): NaN rows where NULL or of another width."""
     x, _, width = kernels.widest_rows(column)
-    return np.full((len(column), width), np.nan) if x is None else x.astype(np.float64, copy=False)
+    return np.full((len(column), width), np.nan) if x is None else x
 
 
 def write_pairs(folder: Path, metrics: pl.DataFrame) -> None:

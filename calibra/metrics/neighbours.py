@@ -12,16 +12,18 @@ def standardise_signatures(signatures, points: int = SIGNATURE_POINTS) -> np.nda
     """Signatures (N, points * D) with each action dimension centred and scaled by its standard
     deviation over all episodes and instants. Per dimension, not per element: an element where
     every episode agrees (a gripper at rest at t=0) would otherwise blow noise up to a difference."""
-    z = np.asarray(signatures, dtype=np.float64)
+    z = np.asarray(signatures)
+    if z.dtype != np.float32:
+        z = z.astype(np.float64, copy=False)
     n, width = z.shape
     cube = z.reshape(n, points, width // points) if width else z.reshape(n, 0, 0)
     finite = np.all(np.isfinite(z), axis=1)
     if finite.sum() == 0:
-        return z
+        return z.astype(np.float64, copy=False)
     usable = cube if finite.all() else cube[finite]  # no copy in the usual case
-    mean = usable.mean(axis=(0, 1))
-    std = usable.std(axis=(0, 1))
-    out = cube - mean
+    mean = usable.mean(axis=(0, 1), dtype=np.float64)
+    std = usable.std(axis=(0, 1), dtype=np.float64)
+    out = cube - mean  # float64, float32 signatures too: the one copy standardising makes
     out /= np.where(std > 0, std, 1.0)
     return out.reshape(n, width)
 

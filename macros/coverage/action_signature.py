@@ -10,7 +10,7 @@ from calibra.metrics.neighbours import SIGNATURE_POINTS as POINTS
 
 @metric(
     name="action_signature",
-    version=1,
+    version=2,
     analyzer="coverage",
     unit="action units, 32 x D values",
     better="none",
@@ -22,7 +22,9 @@ from calibra.metrics.neighbours import SIGNATURE_POINTS as POINTS
               "fitting, Ijspeert et al. 2013)"),
 )
 def action_signature(f: Frames) -> np.ndarray:
-    return signature_batch(f)
+    # Computed in float64, kept and stored as float32: a fingerprint to compare, where 7 digits
+    # are plenty, and at 20,000 episodes the 448 values each held 70 MB as float64 through the pass.
+    return signature_batch(f).astype(np.float32)
 
 
 def signature_batch(f: Frames, points: int = POINTS) -> np.ndarray:
