@@ -340,7 +340,8 @@ def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str
     )
     has_ts = all("timestamp" in s.names for s in schemas.values())
     # Binding union_by_name reads every footer again on every query: only pay it when files differ.
-    union_by_name = len({s.to_string(show_schema_metadata=False) for s in {id(s): s for s in schemas.values()}.values()}) > 1
+    distinct = {id(s): s for s in schemas.values()}.values()  # read_schemas shares equal schemas
+    union_by_name = len({s.to_string(show_schema_metadata=False) for s in distinct}) > 1
 
     try:
         rows = _episode_frames(files, schemas.values(), fps, has_ts, action, state, union_by_name, mapper)
