@@ -3,6 +3,7 @@
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
@@ -254,3 +255,29 @@ def test_the_landing_counts_frames_a_group_of_files_at_a_time_with_the_same_epis
     whole = lerobot.land(root, str(root)).episodes
     monkeypatch.setattr(lerobot, "FILES_PER_QUERY", 2)  # 5 episode files: three queries
     assert lerobot.land(root, str(root)).episodes.equals(whole)
+
+
+def test_files_of_one_schema_share_one_schema_object(tmp_path):
+    # 20,000 files' copies of one schema held 87 MB at a 10 M-frame landing: equal schemas are one.
+    from calibra.adapters.lerobot import read_schemas
+
+    root = write_lerobot_v21(simulate_dataset(4, 20, 3, 30.0, seed=1), tmp_path / "ds")
+    files = sorted((root / "data").rglob("*.parquet"))
+    (tmp_path / "broken.parquet").write_bytes(b"not parquet")
+    results = read_schemas([*files, tmp_path / "broken.parquet"])
+    schemas = [s for s, _ in results[:-1]]
+    assert len(files) == 4 and all(s is schemas[0] for s in schemas)
+    assert results[-1][0] is None and results[-1][1]
+
+
+def test_the_signature_is_stored_as_float32_and_equals_the_float64_definition(tmp_path, home):
+    from calibra.metrics import compute_signature
+
+    eps = simulate_dataset(3, 40, 4, 30.0, seed=2)
+    root = write_lerobot_v21(eps, tmp_path / "ds")
+    with calibra.open(str(root), workspace=home) as ds:
+        table = ds.sql("SELECT episode_index, action_signature, typeof(action_signature) AS kind "
+                       "FROM episode_features ORDER BY episode_index")
+    assert set(table["kind"].to_list()) == {"FLOAT[]"}
+    for ep, row in zip(eps, table["action_signature"].to_list(), strict=True):
+        assert np.allclose(row, compute_signature(ep.action), rtol=1e-6)
