@@ -40,6 +40,12 @@ def _fit(X: np.ndarray, y: np.ndarray, w0: np.ndarray, c0: float) -> tuple[np.nd
     return best.x[1:], float(best.x[0])
 
 
+def _fitted_model(names: list[str], weights: np.ndarray, ceiling: float, X: np.ndarray, prior: dict) -> dict:
+    """A fit as predict's model: its weights, ceiling, and the badness of each feature it saw."""
+    return {"weights": dict(zip(names, weights.tolist(), strict=True)), "ceiling": ceiling,
+            "seen": dict(zip(names, X.max(axis=0).tolist(), strict=True)), "prior": prior}
+
+
 def _score(pred: np.ndarray, y: np.ndarray) -> dict:
     rho = spearmanr(pred, y).statistic if len(set(np.round(pred, 9))) > 1 and len(set(y)) > 1 else None
     return {"mae": round(float(np.mean(np.abs(pred - y))), 4),
@@ -61,12 +67,12 @@ def calibrate(home: Path, policy: str | None = None) -> dict:
     X = np.array([[min(1.0, max(0.0, r["features"].get(k) or 0.0)) for k in names] for r in rows])
     y = np.array([r["measured"] for r in rows])
     w0, c0 = np.array([prior[k] for k in names]), CEILING
-    before = np.array([heuristic(r["features"], current["weights"], current["ceiling"]) for r in rows])
+    before = np.array([heuristic(r["features"], current) for r in rows])
     loo = np.empty(len(y))
     for i in range(len(y)):
         keep = np.arange(len(y)) != i
         w, c = _fit(X[keep], y[keep], w0, c0)
-        loo[i] = c * np.prod(1.0 - w * X[i])
+        loo[i] = heuristic(dict(zip(names, X[i], strict=True)), _fitted_model(names, w, c, X[keep], prior))
     weights, ceiling = _fit(X, y, w0, c0)
     residual = np.abs(loo - y)
     previous = fitted_path(home, policy)
@@ -75,6 +81,7 @@ def calibrate(home: Path, policy: str | None = None) -> dict:
     stored = {"version": version, "policy": policy, "fitted_at": datetime.now(timezone.utc).isoformat(),
               "n_outcomes": len(y), "ceiling": ceiling, "weights": dict(zip(names, weights.tolist(), strict=True)),
               "interval_half_width": round(float(np.quantile(residual, 0.9)) + 0.02, 4),
+              "seen_badness": dict(zip(names, X.max(axis=0).tolist(), strict=True)),  # how far each weight speaks
               "previous_version": current["version"], "ridge": RIDGE}
     path = Path(home) / ws.PREDICTOR_DIR / f"{policy or 'all'}-v{number}.json"
     ws.write_text(path, json.dumps(stored, indent=2))

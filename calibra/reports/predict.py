@@ -59,10 +59,11 @@ def model(home: Path | None, policy: str | None) -> dict:
     path = fitted_path(home, policy) if home is not None else None
     if path is None:
         return {"weights": weights, "ceiling": CEILING, "version": HEURISTIC_VERSION, "why": why,
-                "interval_half_width": HALF_WIDTH}
+                "interval_half_width": HALF_WIDTH, "seen": {}, "prior": weights}
     fitted = json.loads(path.read_text())
     return {"weights": {**weights, **fitted["weights"]}, "ceiling": fitted["ceiling"], "version": fitted["version"],
-            "why": why, "interval_half_width": fitted.get("interval_half_width", HALF_WIDTH)}
+            "why": why, "interval_half_width": fitted.get("interval_half_width", HALF_WIDTH),
+            "seen": fitted.get("seen_badness", {}), "prior": weights}
 
 
 def features(cat: Catalog, policy: str | None, reference: dict | None = None,
@@ -85,12 +86,24 @@ def features(cat: Catalog, policy: str | None, reference: dict | None = None,
     return bad, value
 
 
-def heuristic(bad: dict, weights: dict, ceiling: float) -> float:
-    p = ceiling
-    for k, w in weights.items():
+def heuristic(bad: dict, m: dict) -> float:
+    """The model ``m`` (see :func:`model`) on a feature vector. A fitted weight speaks for the
+    badness its outcomes covered (``m["seen"]``, per feature); beyond it the heuristic's own weight
+    takes over. Ten outcomes in which a feature never went past 0.2 say nothing of it at 1: fitted
+    on them, a weight that explained a little elsewhere (a confound) had sunk whole datasets."""
+    p = m["ceiling"]
+    seen, prior = m.get("seen") or {}, m.get("prior") or {}
+    for k, w in m["weights"].items():
         b = bad.get(k)
-        if b is not None:
-            p *= 1.0 - min(1.0, max(0.0, w)) * min(1.0, max(0.0, b))
+        if b is None:
+            continue
+        b = min(1.0, max(0.0, b))
+        w = min(1.0, max(0.0, w))
+        if k in seen and b > seen[k]:
+            penalty = w * seen[k] + min(1.0, max(0.0, prior.get(k, w))) * (b - seen[k])
+        else:
+            penalty = w * b
+        p *= 1.0 - min(1.0, penalty)
     return p
 
 
@@ -111,7 +124,7 @@ def blend(heuristic_value: float, bad: dict, recorded: list[dict], half_width: f
     for r in recorded:
         d = distance(bad, r["features"])
         if d is not None:
-            near.append((d, r, r["measured"] - heuristic(r["features"], m["weights"], m["ceiling"])))
+            near.append((d, r, r["measured"] - heuristic(r["features"], m)))
     if not near:
         return {"predicted": heuristic_value, "half_width": half_width, "used": [], "alpha": 0.0}
     w = [1.0 / max(d, IDW_FLOOR) ** 2 for d, _, _ in near]
@@ -137,7 +150,7 @@ def estimate(bad: dict, home: Path | None, policy: str | None, reference: str | 
     corrected by the outcomes recorded there whose features were scored the same way (against the
     same reference, or none)."""
     m = model(home, policy)
-    base = heuristic(bad, m["weights"], m["ceiling"])
+    base = heuristic(bad, m)
     recorded = outcome_store.load(home, policy, reference, any_reference=False) if home is not None else []
     blended = blend(base, bad, recorded, m["interval_half_width"], m)
     p = min(1.0, max(0.0, blended["predicted"]))
@@ -159,7 +172,7 @@ def predict(cat: Catalog, policy: str | None = None, reference: dict | None = No
         b = bad.get(k)
         if not b or w <= 0:
             continue
-        without = heuristic({**bad, k: 0.0}, m["weights"], m["ceiling"])
+        without = heuristic({**bad, k: 0.0}, m)
         penalties.append({"feature": k, "value": value.get(k), "badness": round(b, 4), "weight": w,
                           "points": round(100 * (without - base), 2), "why": m["why"].get(k, "")})
     penalties.sort(key=lambda p: -p["points"])

@@ -7,10 +7,12 @@ from calibra.metrics.define import metric
 from calibra.metrics.frames import Constants, Frames
 from calibra.metrics.kinematics import MOVING_FRACTION
 
+ROUNDING_STEPS = 64  # a range this many float32 steps wide or less is rounding, not motion
+
 
 @metric(
     name="stuck_joint_fraction",
-    version=2,
+    version=3,
     relative=True,  # the dataset-wide range: a joint held at its limit is resting, not stuck
     analyzer="integrity",
     unit="fraction of commanded frames",
@@ -22,7 +24,8 @@ from calibra.metrics.kinematics import MOVING_FRACTION
                  "and state widths differ and the action is a velocity command: for the worst state dimension, the "
                  "commanded frames in its longest unchanging run that neither starts the episode (a body at rest "
                  "until touched) nor holds the dimension's dataset-wide extreme (a gripper closed against its "
-                 "limit); NULL for a position target of another width."),
+                 "limit); NULL for a position target of another width. A state dimension whose dataset-wide range "
+                 "is at most 64 float32 steps (rounding flicker, as a resting object's quaternion shows) never counts."),
     citation="actuator fault detection by command/response mismatch (Isermann 2006, Fault-Diagnosis Systems)",
 )
 def stuck_joint_fraction(f: Frames) -> np.ndarray:
@@ -38,7 +41,10 @@ def stuck_joint_fraction(f: Frames) -> np.ndarray:
     still = ds == 0
     per_joint = np.zeros((n, da.shape[1]))
     first = sg.first_in_episode(sd)
+    flicker = _rounding_only(f.constants.state_low, f.constants.state_high, da.shape[1])
     for d in range(da.shape[1]):  # joints, not episodes: D is small
+        if flicker[d]:
+            continue
         # Runs of an unchanging state, broken by any change and by every episode start.
         run = np.cumsum(~still[:, d] | first)
         longest = _longest_run(run, (commanded[:, d] & still[:, d]).astype(float), sd, n)
@@ -48,6 +54,19 @@ def stuck_joint_fraction(f: Frames) -> np.ndarray:
     out = per_joint.max(axis=1, initial=0.0)
     out[sg.counts(f.seg, n) < 3] = np.nan
     return out
+
+
+def _rounding_only(low, high, width: int) -> np.ndarray:
+    """(D,) the state dimensions whose dataset-wide range spans at most ROUNDING_STEPS steps of
+    float32 at their magnitude: a value that only flickers in its last digits (the w of a resting
+    object's quaternion, 1.0 give or take 2^-24) never moved, and a run between two flickers is no
+    stuck joint. Recorders store state as float32, so its resolution is the floor of any motion."""
+    if low is None or high is None:
+        return np.zeros(width, dtype=bool)
+    low, high = np.asarray(low, np.float64), np.asarray(high, np.float64)
+    step = np.spacing(np.maximum(np.abs(low), np.abs(high)).astype(np.float32)).astype(np.float64)
+    with np.errstate(invalid="ignore"):
+        return (high - low) <= ROUNDING_STEPS * step
 
 
 def _longest_run(run: np.ndarray, weight: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
@@ -76,10 +95,11 @@ def _unpaired(f: Frames) -> np.ndarray:
     first = sg.first_in_episode(sd)
     frame = np.flatnonzero(f.seg[1:] == f.seg[:-1]) + 1  # the frame each step ends on
     low, high = f.constants.state_low, f.constants.state_high
+    flicker = _rounding_only(low, high, ds.shape[1])
     out = np.zeros(n)
     for d in range(ds.shape[1]):
         still = ds[:, d] == 0
-        if not still.any():
+        if flicker[d] or not still.any():
             continue
         # A run is a changing step (or an episode's first step) and the unchanging steps after it.
         head = ~still | first

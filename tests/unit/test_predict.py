@@ -109,6 +109,32 @@ def test_calibrate_needs_ten_outcomes_then_fits_and_predict_uses_it(make_dataset
     assert json.loads(_invoke("calibrate", "--policy", "act", "--json").output)["version"] == "fitted-act-v2"
 
 
+def test_a_fitted_weight_speaks_only_for_the_badness_its_outcomes_saw(home):
+    # Ten outcomes in which stuck_joint_fraction never passed 0.2 but went with lower success (a
+    # confound): the fit gives it a large weight. At a badness of 1, beyond what the fit saw, the
+    # heuristic's own weight applies to the excess and the prediction does not sink to nothing.
+    from calibra.reports.calibrate import calibrate
+    from calibra.reports.predict import estimate, heuristic, model
+
+    for i in range(10):
+        b = 0.02 * i
+        outcome_store.record(home, {"dataset": f"d{i}", "source": f"d{i}", "fingerprint": None, "policy": "bc",
+                                    "measured": 0.9 - 4 * b, "predicted": 0.9, "predictor_version": "heuristic-1",
+                                    "features": {"stuck_joint_fraction": b}, "note": None})
+    calibrate(home, "bc")
+    m = model(home, "bc")
+    assert m["weights"]["stuck_joint_fraction"] > 0.9 and m["seen"]["stuck_joint_fraction"] == pytest.approx(0.18)
+    stuck = {"stuck_joint_fraction": 1.0}
+    prior = m["prior"]["stuck_joint_fraction"]
+    expected = m["ceiling"] * (1 - m["weights"]["stuck_joint_fraction"] * 0.18 - prior * 0.82)
+    assert heuristic(stuck, m) == pytest.approx(expected)
+    assert heuristic(stuck, m) > m["ceiling"] * (1 - m["weights"]["stuck_joint_fraction"])
+    # Inside the range the fit saw, its weight alone.
+    inside = {"stuck_joint_fraction": 0.1}
+    assert heuristic(inside, m) == pytest.approx(m["ceiling"] * (1 - m["weights"]["stuck_joint_fraction"] * 0.1))
+    assert estimate(stuck, home, "bc")["heuristic"] == pytest.approx(expected)
+
+
 def test_the_card_shows_the_prediction(clean):
     result = _invoke("card", clean, "--policy", "act")
     assert result.exit_code == 0 and "**Predicted success** (act)" in result.output
