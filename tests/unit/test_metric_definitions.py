@@ -182,6 +182,20 @@ def test_unpaired_stuck_joint_ignores_rest_and_limits():
     assert metrics.compute_stuck_joint_fraction(a, stuck, low, high) == pytest.approx(0.4, abs=0.05)
 
 
+def test_stuck_joint_ignores_a_value_that_only_flickers_at_float32_resolution():
+    # A resting object's quaternion w: 1.0, now and then one float32 step off, then at rest for
+    # good. Its runs between flickers are no stuck joint; a frozen hand still is.
+    a, s = delta_commands()
+    w = np.ones(len(a), dtype=np.float32)
+    w[:60:7] = np.nextafter(np.float32(1.0), np.float32(0.0))
+    flicker = np.c_[s, w.astype(np.float64)]
+    low, high = flicker.min(axis=0), flicker.max(axis=0)
+    assert metrics.compute_stuck_joint_fraction(a, flicker, low, high) == 0
+    frozen = flicker.copy()
+    frozen[180:, 0] = frozen[180, 0]
+    assert metrics.compute_stuck_joint_fraction(a, frozen, low, high) == pytest.approx(0.4, abs=0.05)
+
+
 def test_unpaired_values_do_not_depend_on_the_episodes_beside_them():
     """Ray and the embedded engine cut episodes into different chunks: each episode's pairing and
     offset must be the same, bit for bit, whichever episodes share its chunk."""
