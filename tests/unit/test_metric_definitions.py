@@ -186,8 +186,9 @@ def test_stuck_joint_ignores_a_value_that_only_flickers_at_float32_resolution():
     # A resting object's quaternion w: 1.0, now and then one float32 step off, then at rest for
     # good. Its runs between flickers are no stuck joint; a frozen hand still is.
     a, s = delta_commands()
-    w = np.ones(len(a), dtype=np.float32)
-    w[:60:7] = np.nextafter(np.float32(1.0), np.float32(0.0))
+    below = np.nextafter(np.float32(1.0), np.float32(0.0))
+    w = np.full(len(a), below, dtype=np.float32)  # at rest between the extremes, not held at one
+    w[:60:7], w[3:60:7] = np.float32(1.0), np.nextafter(below, np.float32(0.0))
     flicker = np.c_[s, w.astype(np.float64)]
     low, high = flicker.min(axis=0), flicker.max(axis=0)
     assert metrics.compute_stuck_joint_fraction(a, flicker, low, high) == 0
