@@ -24,9 +24,9 @@ MIN_MOVING_SHARE = 0.25
     relative=True,
     negligible=0.02,
     description=("Fraction of frames where a moving non-gripper action dimension sits at its limit (its range over "
-                 "the dataset) for 3 or more identical frames in mid-episode (saturation). A dimension between its extremes on "
-                 "under a quarter of the frames (binary, constant, parked) is not clipping, nor is the whole "
-                 "command at rest at an episode's start or end."),
+                 "the dataset) for 3 or more identical frames in mid-episode (saturation). A dimension between its "
+                 "extremes on under a quarter of the frames (binary, constant, parked) is not clipping, nor is the "
+                 "whole command at rest at an episode's start or end."),
     citation="signal clipping detection by flat runs at the extremes (e.g. audio clipping detectors)",
 )
 def clipping_fraction(f: Frames) -> np.ndarray:

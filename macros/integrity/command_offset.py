@@ -22,8 +22,9 @@ from calibra.metrics.response import command_offsets
                  "still|, in standard deviations of the command, fitted over 0.25 s windows of command and motion "
                  "(a response spread over several frames), read where the episode's windows pass through that "
                  "standstill and it lies within 3 deviations (further out, a command held against a limit). A "
-                 "constant bias in the recorded actions, which smoothness metrics do not see. NULL with equal widths (the action is then read as a position "
-                 "target, whose offset is tracking error: action_state_divergence) and where no pair is strong."),
+                 "constant bias in the recorded actions, which smoothness metrics do not see. NULL with equal widths "
+                 "(the action is then read as a position target, whose offset is tracking error: "
+                 "action_state_divergence) and where no pair is strong."),
     citation="actuator bias as the intercept of a command/response regression (Isermann 2006, Fault-Diagnosis "
              "Systems)",
 )

@@ -25,7 +25,8 @@ ROUNDING_STEPS = 64  # a range this many float32 steps wide or less is rounding,
                  "commanded frames in its longest unchanging run that neither starts the episode (a body at rest "
                  "until touched) nor holds the dimension's dataset-wide extreme (a gripper closed against its "
                  "limit); NULL for a position target of another width. A state dimension whose dataset-wide range "
-                 "is at most 64 float32 steps (rounding flicker, as a resting object's quaternion shows) never counts."),
+                 "is at most 64 float32 steps (rounding flicker, as a resting object's quaternion shows) never "
+                 "counts."),
     citation="actuator fault detection by command/response mismatch (Isermann 2006, Fault-Diagnosis Systems)",
 )
 def stuck_joint_fraction(f: Frames) -> np.ndarray:
