@@ -12,6 +12,9 @@ and a PNG scatter. Needs the closed-loop extra: pip install 'calibra-robotics[cl
 
     python experiments/closed_loop/sweep.py --seed 100 --rollouts 30 --out experiments/results/closed_loop.json
     python experiments/closed_loop/sweep.py --quick        # one task, three conditions: the harness end to end
+    # a change to calibra's metrics or predictor, tried in minutes against the saved run's rates:
+    python experiments/closed_loop/sweep.py --seed 100 --rollouts 30 \
+        --measured-from experiments/results/closed_loop.json
 """
 
 import argparse
@@ -82,9 +85,10 @@ def build(kind: str, severity, clean_root: Path, demos: list, failed: list, out:
 
 
 def measure(root: Path, workspace: Path, task: str, seeds: list[int], rollouts: int, hidden, epochs: int,
-            policy: str | None) -> dict:
+            policy: str | None, measured: list[float] | None = None) -> dict:
     """calibra's prediction of the dataset (for ``policy``'s family, and for no family), and the
-    success rate of BC policies trained on it."""
+    success rate of BC policies trained on it; ``measured``: those rates, taken from a saved run
+    of the same seed instead (no training, no rollouts)."""
     import _bc
     import _metaworld
 
@@ -97,8 +101,8 @@ def measure(root: Path, workspace: Path, task: str, seeds: list[int], rollouts: 
         lengths = ds.sql("SELECT n_frames FROM episodes")["n_frames"].to_numpy()
     states = np.array(frames["state"].to_list(), dtype=np.float64)
     actions = np.array(frames["action"].to_list(), dtype=np.float64)
-    rates = []
-    for seed in seeds:
+    rates = list(measured) if measured is not None else []
+    for seed in seeds if measured is None else []:
         act = _bc.train(states, actions, seed, hidden, epochs)
         rates.append(_metaworld.rollouts(task, act, rollouts, seed))
     return {"predicted": prediction["predicted"], "interval": prediction["interval"],
@@ -245,6 +249,17 @@ def scatter(rows: list[dict], calibrated, path: Path) -> None:
     plt.close(fig)
 
 
+def _saved_rates(args) -> dict[str, list[float]]:
+    """Condition name -> measured rates by seed, from a saved run made with the same recording
+    and measuring parameters (anything else would pair rates with other datasets)."""
+    report = json.loads(args.measured_from.read_text())
+    same = ("seed", "demos", "seeds", "rollouts", "quick", "tasks")
+    differ = [k for k in same if report["params"].get(k) != getattr(args, k)]
+    if differ:
+        sys.exit(f"{args.measured_from}: made with other {', '.join(differ)}; its rates are not this run's")
+    return {r["name"]: r["measured_by_seed"] for r in report["conditions"]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="one task, three conditions, one seed, 5 rollouts")
@@ -259,6 +274,11 @@ def main() -> None:
     ap.add_argument("--out", type=Path, help="also write the JSON here (and the PNG beside it)")
     ap.add_argument("--from-json", type=Path, help="redo the calibration, summary and PNG of a saved run's "
                                                    "measurements (no simulation)")
+    ap.add_argument("--measured-from", type=Path,
+                    help="record, land and predict every condition again, but take the success rates from this "
+                         "saved run instead of training and rolling out: with the same --seed, --demos, --seeds "
+                         "and --rollouts the recordings, hence the rates, are the same. For trying a change to "
+                         "calibra's metrics or predictor in minutes; the figures to report come from a full run")
     args = ap.parse_args()
     if args.from_json:  # the measurements kept; the calibration and everything after it done again
         report = json.loads(args.from_json.read_text())
@@ -275,6 +295,7 @@ def main() -> None:
     import _metaworld
 
     policy = None if args.policy == "none" else args.policy
+    saved = _saved_rates(args) if args.measured_from else None
     tasks = args.tasks or (TASKS[:1] if args.quick else TASKS)
     demos_n, seeds, rollouts = (12, 1, 5) if args.quick else (args.demos, args.seeds, args.rollouts)
     hidden, epochs = ((64, 64), 60) if args.quick else ((128, 128), 100)
@@ -300,7 +321,7 @@ def main() -> None:
                 took = time.perf_counter()
                 row = {"name": name, "task": task, "defect": kind, "severity": severity,
                        **measure(root, workspace, task, list(range(args.seed, args.seed + seeds)), rollouts,
-                                 hidden, epochs, policy)}
+                                 hidden, epochs, policy, None if saved is None else saved[name])}
                 row["seconds"] = round(time.perf_counter() - took, 1)
                 rows.append(row)
                 print(f"{name}: predicted {row['predicted']:.2f}, measured {row['measured']:.2f} "

@@ -32,3 +32,16 @@ def test_the_quick_sweep_runs_end_to_end(tmp_path):
     assert "failed_demo_fraction" in rows["failed_demos"]["top_penalties"]
     assert report["summary"]["n_conditions"] == 3 and "calibrate needs 10" in report["calibration_skipped"]
     assert (tmp_path / "closed_loop.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The same run again, its rates taken from the first: the same recordings give the same
+    # predictions, with no training; a run of another seed is refused.
+    again = tmp_path / "again.json"
+    done = subprocess.run([sys.executable, str(SWEEP), "--quick", "--measured-from", str(out), "--out", str(again)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    repeated = {r["defect"]: r for r in json.loads(again.read_text())["conditions"]}
+    for kind, r in rows.items():
+        assert repeated[kind]["measured_by_seed"] == r["measured_by_seed"]
+        assert repeated[kind]["predicted"] == r["predicted"]
+    other = subprocess.run([sys.executable, str(SWEEP), "--quick", "--seed", "1", "--measured-from", str(out)],
+                           capture_output=True, text=True, timeout=600)
+    assert other.returncode != 0 and "made with other seed" in other.stderr
