@@ -74,14 +74,15 @@ def calibrate(home: Path, policy: str | None = None) -> dict:
         w, c = _fit(X[keep], y[keep], w0, c0)
         loo[i] = heuristic(dict(zip(names, X[i], strict=True)), _fitted_model(names, w, c, X[keep], prior))
     weights, ceiling = _fit(X, y, w0, c0)
+    fitted = _fitted_model(names, weights, ceiling, X, prior)
     residual = np.abs(loo - y)
     previous = fitted_path(home, policy)
     number = int(previous.stem.rsplit("-v", 1)[1]) + 1 if previous else 1
     version = f"fitted-{policy or 'all'}-v{number}"
     stored = {"version": version, "policy": policy, "fitted_at": datetime.now(timezone.utc).isoformat(),
-              "n_outcomes": len(y), "ceiling": ceiling, "weights": dict(zip(names, weights.tolist(), strict=True)),
+              "n_outcomes": len(y), "ceiling": ceiling, "weights": fitted["weights"],
               "interval_half_width": round(float(np.quantile(residual, 0.9)) + 0.02, 4),
-              "seen_badness": dict(zip(names, X.max(axis=0).tolist(), strict=True)),  # how far each weight speaks
+              "seen_badness": fitted["seen"],  # how far each weight speaks
               "previous_version": current["version"], "ridge": RIDGE}
     path = Path(home) / ws.PREDICTOR_DIR / f"{policy or 'all'}-v{number}.json"
     ws.write_text(path, json.dumps(stored, indent=2))

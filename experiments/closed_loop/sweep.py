@@ -97,14 +97,18 @@ def measure(root: Path, workspace: Path, task: str, seeds: list[int], rollouts: 
     with calibra.open(str(root), workspace=workspace) as ds:
         prediction = ds.predict(policy=policy)
         unnamed = ds.predict() if policy is not None else prediction
-        frames = ds.sql("SELECT state, action FROM steps ORDER BY episode_index, frame_index")
         lengths = ds.sql("SELECT n_frames FROM episodes")["n_frames"].to_numpy()
-    states = np.array(frames["state"].to_list(), dtype=np.float64)
-    actions = np.array(frames["action"].to_list(), dtype=np.float64)
-    rates = list(measured) if measured is not None else []
-    for seed in seeds if measured is None else []:
-        act = _bc.train(states, actions, seed, hidden, epochs)
-        rates.append(_metaworld.rollouts(task, act, rollouts, seed))
+        frames = None if measured is not None else ds.sql(
+            "SELECT state, action FROM steps ORDER BY episode_index, frame_index")
+    if measured is not None:
+        rates = list(measured)
+    else:
+        states = np.array(frames["state"].to_list(), dtype=np.float64)
+        actions = np.array(frames["action"].to_list(), dtype=np.float64)
+        rates = []
+        for seed in seeds:
+            act = _bc.train(states, actions, seed, hidden, epochs)
+            rates.append(_metaworld.rollouts(task, act, rollouts, seed))
     return {"predicted": prediction["predicted"], "interval": prediction["interval"],
             "predicted_without_family": unnamed["predicted"],
             "features": prediction["features"], "top_penalties": [p["feature"] for p in prediction["penalties"][:3]],
