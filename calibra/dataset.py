@@ -15,6 +15,7 @@ from calibra.reports import certify as certify_report
 from calibra.reports import compare as compare_report
 from calibra.reports import profile as profile_report
 from calibra.reports import score as score_report
+from calibra.reports.profile import check_control_mode
 from calibra.reports.query import run_sql
 
 
@@ -85,13 +86,15 @@ class Dataset:
     def _workspace_root(self) -> Path:
         return self._cat.folder.parents[1]  # <home>/datasets/<name>
 
-    def score(self, reference: str | dict | None = None) -> dict:
+    def score(self, reference: str | dict | None = None, control_mode: str | None = None) -> dict:
         """The 0-100 score over four dimensions (``calibra score --json`` prints exactly this).
 
         Args:
             reference: a reference profile's name or the profile itself: score against its spread.
+            control_mode: position or velocity: the curves of that mode (default: the reference's,
+                else position).
         """
-        return score_report.score(self._cat, self._reference(reference))
+        return score_report.score(self._cat, self._reference(reference), check_control_mode(control_mode))
 
     def certify(self, reference: str | dict | None = None, policy: str | None = None,
                 control_mode: str | None = None, strict: bool = False) -> dict:
@@ -114,19 +117,22 @@ class Dataset:
         return episode_verdicts(self._cat, episodes, policy, control_mode,
                                 LEROBOT_TOLERANCE_S if tolerance_s is None else tolerance_s)
 
-    def predict(self, policy: str | None = None, reference: str | dict | None = None) -> dict:
+    def predict(self, policy: str | None = None, reference: str | dict | None = None,
+                control_mode: str | None = None) -> dict:
         """The predicted success rate of ``policy`` trained on this dataset, with its interval,
-        level, the features that cost the most and the recorded outcomes it leaned on."""
+        level, the features that cost the most and the recorded outcomes it leaned on;
+        ``control_mode`` as for :meth:`score`."""
         from calibra.reports.predict import predict
 
-        return predict(self._cat, policy, self._reference(reference))
+        return predict(self._cat, policy, self._reference(reference), control_mode=check_control_mode(control_mode))
 
     def record_outcome(self, measured: float, policy: str | None = None, note: str | None = None,
-                       reference: str | dict | None = None) -> dict:
+                       reference: str | dict | None = None, control_mode: str | None = None) -> dict:
         """Store the success rate measured after training ``policy`` on this dataset."""
         from calibra.reports.predict import record_outcome
 
-        return record_outcome(self._cat, measured, policy, note, self._reference(reference))
+        return record_outcome(self._cat, measured, policy, note, self._reference(reference),
+                              check_control_mode(control_mode))
 
     def compare(self, reference: str | dict) -> dict:
         """Per-metric yours / reference / delta, claim-backed interpretations and recommended actions."""

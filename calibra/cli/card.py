@@ -27,7 +27,7 @@ def card(
         "--repo-id", help="The Hub dataset to push to (default: DATASET when it is a Hub ID).")] = None,
     reference: common.Reference = None,
     policy: Annotated[str | None, typer.Option(help=f"{POLICY_NAMES}: that family's thresholds.")] = None,
-    control_mode: Annotated[str | None, typer.Option("--control-mode", help="position or velocity.")] = None,
+    control_mode: common.ControlMode = None,
     json_out: common.JsonFlag = False,
     src: common.SourceArgs | None = None,
 ) -> None:

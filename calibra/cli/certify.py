@@ -38,8 +38,7 @@ def certify(
     dataset: common.Source,
     reference: common.Reference = None,
     policy: Annotated[str | None, typer.Option(help=f"{POLICY_NAMES}: that family's thresholds.")] = None,
-    control_mode: Annotated[str | None, typer.Option(
-        "--control-mode", help="position or velocity (default: the reference's, else position).")] = None,
+    control_mode: common.ControlMode = None,
     strict: Annotated[bool, typer.Option("--strict", help="Warnings count as failures.")] = False,
     json_out: common.JsonFlag = False,
     src: common.SourceArgs | None = None,

@@ -50,6 +50,10 @@ GripperDims = Annotated[str | None, typer.Option(
     "--gripper-dims", help="0-based action dimensions that are grippers, e.g. 6,13 (default: named 'gripper').")]
 Reference = Annotated[str | None, typer.Option(
     "--reference", help="A reference profile's name (see `calibra references`).")]
+ControlMode = Annotated[str | None, typer.Option(
+    "--control-mode", help="position or velocity (end-effector deltas count as velocity): how the actions command "
+                           "the robot, which picks the thresholds and score curves (default: the reference's, "
+                           "else position).")]
 Engine = Annotated[str | None, typer.Option(
     "--engine", envvar="CALIBRA_ENGINE", help="embedded (default: this process) or ray (the per-episode metrics "
                                                "as Ray tasks; pip install 'calibra-robotics[ray]').")]

@@ -9,6 +9,7 @@ from calibra.exit_codes import ExitCode
 from calibra.policies import POLICY_NAMES
 from calibra.reports import references
 from calibra.reports.audit import check_policy
+from calibra.reports.profile import check_control_mode
 
 STYLE = {"GOOD": "green", "FAIR": "yellow", "POOR": "red", "CRITICAL": "bold red"}
 EXIT = {"GOOD": ExitCode.OK, "FAIR": ExitCode.WARN, "POOR": ExitCode.FAIL, "CRITICAL": ExitCode.FAIL}
@@ -34,6 +35,8 @@ def print_prediction(console, r: dict) -> None:
         for p in r["penalties"][:5]:
             console.print(f"  −{p['points']:.1f} pts  {p['feature']} = {render.fmt(p['value'])}: {p['why']}",
                           highlight=False, soft_wrap=True)
+    for note in r["notes"]:
+        console.print(f"[dim]{note}[/]")
     for i, step in enumerate(r["next_steps"], 1):
         console.print(f"{i}. {step}", highlight=False, soft_wrap=True)
 
@@ -44,6 +47,7 @@ def predict(
     dataset: common.Source,
     policy: Annotated[str | None, typer.Option(help=f"{POLICY_NAMES}: that family's weights.")] = None,
     reference: common.Reference = None,
+    control_mode: common.ControlMode = None,
     record_outcome: Annotated[float | None, typer.Option(
         "--record-outcome", help="Store the success rate (0-1) measured after training on this dataset.")] = None,
     note: Annotated[str | None, typer.Option(help="With --record-outcome: a note kept with it.")] = None,
@@ -59,6 +63,7 @@ def predict(
     Example: calibra predict ../shared/data/lerobot_v30_piper_act_grape --policy act
     """
     check_policy(policy)
+    check_control_mode(control_mode)
     profile = references.load(reference, src.workspace) if reference else None
     if record_outcome is not None:
         from calibra.project.outcomes import check_rate
@@ -66,8 +71,8 @@ def predict(
         check_rate(record_outcome)
     with common.opened(dataset, src, quiet=json_out) as ds:
         if record_outcome is not None:
-            stored = ds.record_outcome(record_outcome, policy, note, profile)
-        result = ds.predict(policy, profile)
+            stored = ds.record_outcome(record_outcome, policy, note, profile, control_mode)
+        result = ds.predict(policy, profile, control_mode)
     if record_outcome is not None:
         if json_out:
             common.print_json({k: v for k, v in stored.items() if k != "prediction"})

@@ -8,6 +8,7 @@ from rich.table import Table
 from calibra.cli import common, render
 from calibra.reports import references
 from calibra.reports import score as score_report
+from calibra.reports.profile import check_control_mode
 
 BAR_WIDTH = 30
 
@@ -20,8 +21,8 @@ def _bar(points: float | None, max_points: float) -> str:
 
 
 def print_score(console, result: dict) -> None:
-    against = f" against reference {result['reference']}" if result["reference"] else ""
-    console.print(f"[bold]{result['dataset']}[/]{against}")
+    against = f", against reference {result['reference']}" if result["reference"] else ""
+    console.print(f"[bold]{result['dataset']}[/] ({result['control_mode']} control{against})")
     t = Table(show_header=True, box=None, pad_edge=False)
     t.add_column("dimension")
     t.add_column("", no_wrap=True)
@@ -34,6 +35,8 @@ def print_score(console, result: dict) -> None:
     if result["unmeasured"]:
         console.print(f"[dim]not measured (no metric defined on this data), left out of the total: "
                       f"{', '.join(result['unmeasured'])}[/]")
+    for note in result["notes"]:
+        console.print(f"[dim]{note}[/]")
     weak = sorted((m for d in result["dimensions"].values() for m in d["metrics"]
                    if m["n_episodes"] and m["points"] < 0.75), key=lambda m: m["points"])
     if weak:
@@ -47,6 +50,7 @@ def print_score(console, result: dict) -> None:
 def score(
     dataset: common.Source,
     reference: common.Reference = None,
+    control_mode: common.ControlMode = None,
     json_out: common.JsonFlag = False,
     badge: Annotated[bool, typer.Option("--badge", help="Print a shields.io Markdown badge only.")] = False,
     src: common.SourceArgs | None = None,
@@ -56,10 +60,13 @@ def score(
     Exit code 0 at 75 or more, 1 from 40 to 74, 2 below 40 (curves: docs/scoring.md).
 
     Example: calibra score ../shared/data/lerobot_v30_so101_record_test --badge
+
+    Example: calibra score ../shared/data/isaaclab_hdf5_franka_stack_cube --control-mode velocity
     """
+    check_control_mode(control_mode)
     profile = references.load(reference, src.workspace) if reference else None  # an unknown name fails first
     with common.opened(dataset, src, quiet=json_out or badge) as ds:
-        result = ds.score(reference=profile)
+        result = ds.score(reference=profile, control_mode=control_mode)
     if json_out:
         common.print_json(result)
     elif badge:

@@ -151,7 +151,7 @@ def watch(
     timeout: Annotated[str | None, typer.Option("--timeout", help="Stop after this long (30s, 10m).")] = None,
     policy: Annotated[str | None, typer.Option(help=f"{POLICY_NAMES}: that family's "
                                                     "thresholds.")] = None,
-    control_mode: Annotated[str | None, typer.Option("--control-mode", help="position or velocity.")] = None,
+    control_mode: common.ControlMode = None,
     tolerance_s: Annotated[float, typer.Option("--tolerance-s", min=0.0, help="LeRobot's timestamp tolerance: "
                                                                               "timestamps further from the "
                                                                               "frame_index / fps grid "

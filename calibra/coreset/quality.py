@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.reports import score as score_report
+from calibra.reports.profile import control_mode as resolve_control_mode
 from calibra.reports.query import fetch_rows
 
 # Above this ratio of velocity discontinuities to jerk spikes the discontinuities come from
@@ -86,6 +87,8 @@ def diagnose_regime(cat: Catalog, thresholds: Thresholds | None = None) -> dict:
 
 
 def episode_quality(cat: Catalog) -> dict[int, float]:
-    """episode_index -> quality in [0, 1] (the weighted mean of its score-curve points)."""
-    out = score_report.run_on_curves(cat, "coreset/episode_quality", score_report.curves())
+    """episode_index -> quality in [0, 1] (the weighted mean of its score-curve points, by the
+    curves of the control mode landing recorded, else position's)."""
+    curves = score_report.curves(resolve_control_mode(cat)[0])
+    out = score_report.run_on_curves(cat, "coreset/episode_quality", curves)
     return {r["episode_index"]: r["quality"] for r in out}

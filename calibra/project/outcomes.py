@@ -24,7 +24,7 @@ def schema() -> pa.Schema:
         ("recorded_at", pa.timestamp("us", tz="UTC")), ("dataset", pa.string()), ("source", pa.string()),
         ("fingerprint", pa.string()), ("policy", pa.string()), ("measured", pa.float64()),
         ("predicted", pa.float64()), ("predictor_version", pa.string()), ("reference", pa.string()),
-        ("features", pa.string()),
+        ("control_mode", pa.string()), ("features", pa.string()),
         ("metric_means", pa.string()), ("note", pa.string()), ("calibra_version", pa.string()),
     ])
 
@@ -56,14 +56,17 @@ def record(home: Path, row: dict) -> Path:
     return path
 
 
-def load(home: Path, policy: str | None = None, reference: str | None = None, any_reference: bool = True) -> list[dict]:
+def load(home: Path, policy: str | None = None, reference: str | None = None, any_reference: bool = True,
+         control_mode: str = "position") -> list[dict]:
     """Every recorded outcome (of ``policy``'s, where given; with ``any_reference`` False, only
-    those whose features were scored against ``reference``), oldest first, features parsed."""
+    those whose features were scored as ``reference`` and ``control_mode`` say), oldest first,
+    features parsed."""
     d = folder(home)
     files = sorted(d.glob("*.parquet")) if d.is_dir() else []
     rows = [r for p in files for r in pq.read_table(p).to_pylist()]
     for r in rows:
         r["features"] = json.loads(r["features"] or "{}")
         r["metric_means"] = json.loads(r["metric_means"] or "{}")
+        r["control_mode"] = r.get("control_mode") or "position"  # recorded before scoring knew modes
     return [r for r in rows if (policy is None or r["policy"] == policy)
-            and (any_reference or r.get("reference") == reference)]
+            and (any_reference or (r.get("reference") == reference and r["control_mode"] == control_mode))]

@@ -38,7 +38,7 @@ def card(cat: Catalog, reference: dict | None = None, policy: str | None = None,
          control_mode: str | None = None) -> dict:
     """The card as Markdown, with the certification and score it shows."""
     certification = certify_report.certify(cat, reference, policy, control_mode)
-    score = score_report.score(cat, reference)
+    score = score_report.score(cat, reference, control_mode)
     prediction = predict_report.predict(cat, policy, reference, score)
     outcome: dict[str, str] = {}
     for rule in certification["rules"]:

@@ -13,7 +13,8 @@ from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.exit_codes import ExitCode
 from calibra.reports.audit import POLICY_CHUNKS
-from calibra.reports.profile import CONTROL_MODES, scalar_metrics
+from calibra.reports.profile import control_mode as resolve_control_mode
+from calibra.reports.profile import scalar_metrics
 from calibra.reports.query import fetch_rows, rows_table
 from calibra.reports.tables import read_csv
 
@@ -106,12 +107,8 @@ def certify(cat: Catalog, reference: dict | None = None, policy: str | None = No
         ``verdict``, ``exit_code``, ``warnings``, ``failures``, ``remediation`` (numbered steps),
         ``rules`` (every applicable rule with its value and outcome), ``control_mode``, ``policy``.
     """
-    notes = []
-    mode = control_mode or (reference or {}).get("control_mode") or cat.info.get("control_mode")
-    if mode not in CONTROL_MODES:
-        notes.append("control mode unknown: position thresholds applied (pass --control-mode velocity for "
-                     "velocity or end-effector-delta actions)")
-        mode = "position"
+    mode, guessed = resolve_control_mode(cat, reference, control_mode)
+    notes = [guessed] if guessed else []
     rows = run_rules(cat, "reports/certify", {"chunk": POLICY_CHUNKS.get(policy, 0), "control_mode": mode,
                                               "policy": policy or ""})
     failures, warnings = _rule_items(rows)

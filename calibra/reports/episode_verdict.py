@@ -7,7 +7,7 @@ the metrics are the macros' values in episode_metrics, the thresholds certify_ru
 from calibra.engine.open import Catalog
 from calibra.reports.audit import POLICY_CHUNKS
 from calibra.reports.certify import finding_remedies, findings, run_rules
-from calibra.reports.profile import CONTROL_MODES
+from calibra.reports.profile import control_mode as resolve_control_mode
 from calibra.reports.query import fetch_rows
 
 LEROBOT_TOLERANCE_S = 1e-4  # LeRobotDataset's default tolerance_s
@@ -27,8 +27,7 @@ def episode_verdicts(cat: Catalog, episodes: list[int], policy: str | None = Non
     that drops it."""
     if not episodes:
         return []
-    mode = control_mode or cat.info.get("control_mode")
-    mode = mode if mode in CONTROL_MODES else "position"
+    mode, _ = resolve_control_mode(cat, None, control_mode)
     checks = run_rules(cat, "reports/episode_verdicts", {
         "episodes": episodes, "chunk": POLICY_CHUNKS.get(policy, 0), "control_mode": mode, "policy": policy or "",
         "fps": cat.info.get("fps") or 0, "tolerance_s": tolerance_s})

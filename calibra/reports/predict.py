@@ -67,10 +67,11 @@ def model(home: Path | None, policy: str | None) -> dict:
 
 
 def features(cat: Catalog, policy: str | None, reference: dict | None = None,
-             scored: dict | None = None) -> tuple[dict, dict]:
+             scored: dict | None = None, control_mode: str | None = None) -> tuple[dict, dict]:
     """feature -> badness in [0, 1] (None where unmeasured), and feature -> the dataset's value.
-    ``scored``: the dataset's score against the same reference, where the caller has it already."""
-    scored = scored or score_report.score(cat, reference)
+    ``scored``: the dataset's score against the same reference and control mode, where the caller
+    has it already."""
+    scored = scored or score_report.score(cat, reference, control_mode)
     bad, value = {}, {}
     for dim in scored["dimensions"].values():
         for m in dim["metrics"]:
@@ -145,13 +146,15 @@ def level(p: float) -> str:
     return next(name for low, name in LEVELS if p >= low)
 
 
-def estimate(bad: dict, home: Path | None, policy: str | None, reference: str | None = None) -> dict:
+def estimate(bad: dict, home: Path | None, policy: str | None, reference: str | None = None,
+             control_mode: str = "position") -> dict:
     """The prediction for a feature vector: the model in force at ``home`` (fitted or heuristic),
     corrected by the outcomes recorded there whose features were scored the same way (against the
-    same reference, or none)."""
+    same reference, or none, and by the same control mode's curves)."""
     m = model(home, policy)
     base = heuristic(bad, m)
-    recorded = outcome_store.load(home, policy, reference, any_reference=False) if home is not None else []
+    recorded = outcome_store.load(home, policy, reference, any_reference=False, control_mode=control_mode) \
+        if home is not None else []
     blended = blend(base, bad, recorded, m["interval_half_width"], m)
     p = min(1.0, max(0.0, blended["predicted"]))
     half = blended["half_width"]
@@ -160,12 +163,16 @@ def estimate(bad: dict, home: Path | None, policy: str | None, reference: str | 
 
 
 def predict(cat: Catalog, policy: str | None = None, reference: dict | None = None,
-            scored: dict | None = None) -> dict:
+            scored: dict | None = None, control_mode: str | None = None) -> dict:
     """The prediction for an open dataset as plain data (what ``calibra predict --json`` prints);
-    ``scored``: its score against ``reference``, where the caller computed it already."""
+    ``scored``: its score against ``reference`` and ``control_mode``, where the caller computed it
+    already. ``control_mode``: position or velocity (default: the reference's, else position), which
+    picks the score curves the features are read through."""
     check_policy(policy)
+    scored = scored or score_report.score(cat, reference, control_mode)
     bad, value = features(cat, policy, reference, scored)
-    e = estimate(bad, cat.folder.parents[1], policy, reference["name"] if reference else None)
+    e = estimate(bad, cat.folder.parents[1], policy, reference["name"] if reference else None,
+                 scored["control_mode"])
     m, base = e["model"], e["heuristic"]
     penalties = []
     for k, w in m["weights"].items():
@@ -178,8 +185,9 @@ def predict(cat: Catalog, policy: str | None = None, reference: dict | None = No
     penalties.sort(key=lambda p: -p["points"])
     return {
         "dataset": cat.folder.name, "source": cat.info["source"], "policy": policy,
-        "reference": reference["name"] if reference else None,
-        "predicted": round(e["predicted"], 4), "interval": [round(x, 4) for x in e["interval"]],
+        "reference": reference["name"] if reference else None, "control_mode": scored["control_mode"],
+        "notes": scored["notes"], "predicted": round(e["predicted"], 4),
+        "interval": [round(x, 4) for x in e["interval"]],
         "level": level(e["predicted"]), "heuristic": round(base, 4), "predictor_version": m["version"],
         "penalties": penalties[:8], "features": bad,
         "outcomes_used": {"n": len(e["used"]), "weight": round(e["alpha"], 3), "nearest": e["used"][:5]},
@@ -208,17 +216,18 @@ def _next_steps(penalties: list[dict], source: str) -> list[str]:
 
 
 def record_outcome(cat: Catalog, measured: float, policy: str | None, note: str | None,
-                   reference: dict | None = None) -> dict:
+                   reference: dict | None = None, control_mode: str | None = None) -> dict:
     """Store the measured success rate of a policy trained on this dataset (its features scored
-    against ``reference`` where given, as the prediction shown was); returns the record."""
+    against ``reference`` and by ``control_mode``'s curves, as the prediction shown was); returns
+    the record."""
     check_policy(policy)
     outcome_store.check_rate(measured)
     home = cat.folder.parents[1]
-    prediction = predict(cat, policy, reference)
+    prediction = predict(cat, policy, reference, control_mode=control_mode)
     row = {"dataset": cat.folder.name, "source": cat.info["source"], "fingerprint": cat.info.get("fingerprint"),
            "policy": policy, "measured": float(measured), "predicted": prediction["predicted"],
            "predictor_version": prediction["predictor_version"], "features": prediction["features"],
-           "reference": reference["name"] if reference else None,
+           "reference": reference["name"] if reference else None, "control_mode": prediction["control_mode"],
            "metric_means": {p["feature"]: p["value"] for p in prediction["penalties"]}, "note": note}
     path = outcome_store.record(home, row)
     return {**row, "file": str(path), "prediction": prediction}

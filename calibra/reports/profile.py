@@ -18,6 +18,16 @@ def check_control_mode(mode: str | None) -> str | None:
     return mode
 
 
+def control_mode(cat: Catalog, reference: dict | None = None, requested: str | None = None) -> tuple[str, str | None]:
+    """How the dataset's actions command the robot, and a note where that is a guess: ``requested``,
+    else the reference profile's, else what landing recorded; position where none says."""
+    mode = requested or (reference or {}).get("control_mode") or cat.info.get("control_mode")
+    if mode in CONTROL_MODES:
+        return mode, None
+    return "position", ("control mode unknown: position thresholds applied (pass --control-mode velocity for "
+                        "velocity or end-effector-delta actions)")
+
+
 def scalar_metrics(cat: Catalog) -> list[str]:
     """The episode_metrics columns that hold one number per episode."""
     rows = fetch_rows(cat.con, "SELECT column_name, column_type FROM (DESCRIBE episode_metrics)")

@@ -1,10 +1,12 @@
 """The 0-100 quality score: each metric scored per episode through its curve, four dimensions.
 
-The curves are data: ``sql/reports/score_curves.csv`` (metric, dimension, weight, good, bad, why)
-and ``sql/reports/score_dimensions.csv`` (the points each dimension is worth); docs/scoring.md is
-generated from them (``python -m calibra.reports.score``). Against a reference, each metric's
-curve starts where the reference's episodes stop: an episode as good as 90% of the reference's
-scores full marks, one a whole curve-width worse scores none.
+The curves are data: ``sql/reports/score_curves.csv`` (metric, dimension, control mode, weight,
+good, bad, why; a metric whose meaning changes with how the actions command the robot has a curve
+per control mode, the others one for ``any``) and ``sql/reports/score_dimensions.csv`` (the points
+each dimension is worth); docs/scoring.md is generated from them (``python -m
+calibra.reports.score``). Against a reference, each metric's curve starts where the reference's
+episodes stop: an episode as good as 90% of the reference's scores full marks, one a whole
+curve-width worse scores none.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from urllib.parse import quote
 from calibra.engine import catalog
 from calibra.engine.open import Catalog
 from calibra.exit_codes import ExitCode
+from calibra.reports.profile import control_mode as resolve_control_mode
 from calibra.reports.profile import scalar_metrics
 from calibra.reports.query import fetch_rows, rows_table
 from calibra.reports.tables import read_csv
@@ -27,8 +30,9 @@ CATEGORIES = ((90, "Excellent", "brightgreen"), (75, "Good", "green"), (60, "Fai
 PASS_SCORE, FAIL_SCORE = 75, 40  # exit 0 at or above PASS, 2 below FAIL, 1 between
 
 
-def curves() -> list[dict]:
-    return read_csv(CURVES_CSV)
+def curves(control_mode: str = "position") -> list[dict]:
+    """The curves that apply to actions of ``control_mode`` (position or velocity)."""
+    return [c for c in read_csv(CURVES_CSV) if c["control_mode"] in ("any", control_mode)]
 
 
 def dimensions() -> list[dict]:
@@ -69,14 +73,18 @@ def run_on_curves(cat: Catalog, template: str, rows: list[dict]) -> list[dict]:
         return fetch_rows(cat.con, sql)
 
 
-def score(cat: Catalog, reference: dict | None = None) -> dict:
+def score(cat: Catalog, reference: dict | None = None, control_mode: str | None = None) -> dict:
     """The score of an open dataset as plain data (what ``calibra score --json`` prints).
+    ``control_mode``: position or velocity (default: the reference's, else what landing recorded,
+    else position).
 
     Returns:
         ``score`` (0-100), ``category``, ``dimensions`` (name -> points, max_points, metrics),
-        ``unmeasured`` (dimensions without any metric value, left out of the total), ``reference``.
+        ``unmeasured`` (dimensions without any metric value, left out of the total), ``reference``,
+        ``control_mode`` and ``notes``.
     """
-    rows = curves()
+    mode, guessed = resolve_control_mode(cat, reference, control_mode)
+    rows = curves(mode)
     if reference is not None:
         rows = relative_to(reference, rows)
     scored = run_on_curves(cat, "reports/score", rows)
@@ -108,6 +116,8 @@ def score(cat: Catalog, reference: dict | None = None) -> dict:
         "dimensions": result_dims,
         "unmeasured": unmeasured,
         "reference": reference["name"] if reference else None,
+        "control_mode": mode,
+        "notes": [guessed] if guessed else [],
     }
 
 
@@ -133,12 +143,15 @@ def markdown() -> str:
              "dimensions, times 100. With `--reference NAME` each curve starts at the reference's 90th",
              "percentile (10th where higher is better) and keeps its width.", "",
              f"Categories: {', '.join(f'{n} ≥ {lo}' for lo, n, _ in CATEGORIES[:-1])}, else Critical. "
+             "A metric with a curve per control mode (position, velocity) is scored by the one for the "
+             "dataset's mode (`--control-mode`, else the reference's, else position); `any` applies to both.", "",
              f"Exit code 0 at {PASS_SCORE} or more, 1 from {FAIL_SCORE} to {PASS_SCORE}, 2 below {FAIL_SCORE}.", "",
              "| dimension | points | what it measures |", "| --- | ---: | --- |"]
     lines += [f"| {d['dimension']} | {d['max_points']} | {d['description']} |" for d in dimensions()]
-    lines += ["", "| metric | dimension | weight | good | bad | why |", "| --- | --- | ---: | ---: | ---: | --- |"]
-    lines += [f"| `{c['metric']}` | {c['dimension']} | {c['weight']} | {c['good']:g} | {c['bad']:g} | {c['why']} |"
-              for c in curves()]
+    lines += ["", "| metric | dimension | control mode | weight | good | bad | why |",
+              "| --- | --- | --- | ---: | ---: | ---: | --- |"]
+    lines += [f"| `{c['metric']}` | {c['dimension']} | {c['control_mode']} | {c['weight']} | {c['good']:g} | "
+              f"{c['bad']:g} | {c['why']} |" for c in read_csv(CURVES_CSV)]
     return "\n".join(lines) + "\n"
 
 

@@ -118,8 +118,10 @@ def create_app(home: Path, sql_time_limit_s: float = readonly_sql.TIME_LIMIT_S,
         return report(name, "audit", lambda ds: ds.audit(policy=policy), policy=policy)
 
     @app.get("/api/v1/datasets/{name}/score", summary="The 0-100 score (calibra score --json)")
-    def score(name: str, reference: str | None = None) -> dict:
-        return report(name, "score", lambda ds: ds.score(reference), reference=reference)
+    def score(name: str, reference: str | None = None, control_mode: str | None = None) -> dict:
+        check_control_mode(control_mode)
+        return report(name, "score", lambda ds: ds.score(reference, control_mode), reference=reference,
+                      control_mode=control_mode)
 
     @app.get("/api/v1/datasets/{name}/certify", summary="The certificate (calibra certify --json)")
     def certify(name: str, reference: str | None = None, policy: str | None = None,

@@ -17,6 +17,9 @@ MAX_STEPS = 150
 OPERATOR_NOISE = 0.2  # stationary std of the operator's deviation on each action value (actions lie in [-1, 1])
 OPERATOR_MEMORY = 0.92  # AR(1) coefficient per 12.5 ms step: a hand drifts and corrects, it does not flicker
 TAIL_STEPS = 5  # frames kept after success, as an operator stops
+# The arm's xyz actions move the end effector's mocap target by a delta each step: velocity-like
+# commands (calibra's certify and score read them with their velocity thresholds and curves).
+CONTROL_MODE = "velocity"
 
 
 def _bench(task: str, seed: int):

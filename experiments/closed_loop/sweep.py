@@ -32,6 +32,7 @@ sys.path.insert(0, str(HERE.parents[1]))
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
+import _metaworld  # noqa: E402
 from _report import emit, machine, params  # noqa: E402
 
 TASKS = ("reach-v3", "push-v3", "button-press-topdown-v3")
@@ -85,18 +86,18 @@ def build(kind: str, severity, clean_root: Path, demos: list, failed: list, out:
 
 
 def measure(root: Path, workspace: Path, task: str, seeds: list[int], rollouts: int, hidden, epochs: int,
-            policy: str | None, measured: list[float] | None = None) -> dict:
-    """calibra's prediction of the dataset (for ``policy``'s family, and for no family), and the
+            policy: str | None, control_mode: str, measured: list[float] | None = None) -> dict:
+    """calibra's prediction of the dataset (for ``policy``'s family, and for no family, its actions
+    read as ``control_mode`` commands), and the
     success rate of BC policies trained on it; ``measured``: those rates, taken from a saved run
     of the same seed instead (no training, no rollouts)."""
     import _bc
-    import _metaworld
 
     import calibra
 
     with calibra.open(str(root), workspace=workspace) as ds:
-        prediction = ds.predict(policy=policy)
-        unnamed = ds.predict() if policy is not None else prediction
+        prediction = ds.predict(policy=policy, control_mode=control_mode)
+        unnamed = ds.predict(control_mode=control_mode) if policy is not None else prediction
         lengths = ds.sql("SELECT n_frames FROM episodes")["n_frames"].to_numpy()
         frames = None if measured is not None else ds.sql(
             "SELECT state, action FROM steps ORDER BY episode_index, frame_index")
@@ -135,7 +136,7 @@ def _loo_linear(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return out
 
 
-def leave_one_type_out(rows: list[dict], policy: str | None, same_task: bool = False) -> tuple[
+def leave_one_type_out(rows: list[dict], policy: str | None, control_mode: str, same_task: bool = False) -> tuple[
         list[float | None], list[list[float] | None], str | None]:
     """Each condition predicted after calibrate fitted on the other defect types' outcomes (a clean
     condition: on every other condition); ``same_task``: on those of its own task only, as a lab
@@ -163,22 +164,22 @@ def leave_one_type_out(rows: list[dict], policy: str | None, same_task: bool = F
                 outcome_store.record(home, {"dataset": r["name"], "source": r["name"], "fingerprint": None,
                                             "policy": policy, "measured": r["measured"], "predicted": r["predicted"],
                                             "predictor_version": "heuristic-1", "features": r["features"],
-                                            "note": "closed loop"})
+                                            "control_mode": control_mode, "note": "closed loop"})
             calibrate(home, policy)
             for i in held:
-                e = estimate(rows[i]["features"], home, policy)
+                e = estimate(rows[i]["features"], home, policy, control_mode=control_mode)
                 predicted[i], intervals[i] = e["predicted"], e["interval"]
         finally:
             shutil.rmtree(home, ignore_errors=True)
     return predicted, intervals, None
 
 
-def calibrate_rows(rows: list[dict], policy: str | None) -> tuple[list, list, str | None]:
+def calibrate_rows(rows: list[dict], policy: str | None, control_mode: str) -> tuple[list, list, str | None]:
     """Each row's calibrated prediction, fitted on the other defect types of every task and of its
     own task only (``predicted_calibrated``, ``interval_calibrated``, ``predicted_calibrated_on_task``);
     returns the first, its intervals, and why calibration was skipped (None when it ran)."""
-    calibrated, intervals, why_not = leave_one_type_out(rows, policy)
-    on_task = leave_one_type_out(rows, policy, same_task=True)[0]
+    calibrated, intervals, why_not = leave_one_type_out(rows, policy, control_mode)
+    on_task = leave_one_type_out(rows, policy, control_mode, same_task=True)[0]
     for r, c, ci, t in zip(rows, calibrated, intervals, on_task, strict=True):
         r["predicted_calibrated"], r["interval_calibrated"], r["predicted_calibrated_on_task"] = c, ci, t
     return calibrated, intervals, why_not
@@ -273,6 +274,9 @@ def main() -> None:
     ap.add_argument("--rollouts", type=int, default=20)
     ap.add_argument("--policy", default="bc", help="the family calibra predicts for (default bc: single-step "
                                                     "behaviour cloning, the policy this sweep trains); 'none' for none")
+    ap.add_argument("--control-mode", choices=("position", "velocity"), default=_metaworld.CONTROL_MODE,
+                    help="how calibra reads the actions (default velocity: Metaworld's actions move the "
+                         "end effector's mocap target by a delta each step)")
     ap.add_argument("--seed", type=int, default=0, help="first seed: the demonstrations, training and rollouts all "
                                                         "draw from it, so another value is a fresh sweep")
     ap.add_argument("--out", type=Path, help="also write the JSON here (and the PNG beside it)")
@@ -289,14 +293,14 @@ def main() -> None:
         rows = report["conditions"]
         policy = report["params"].get("policy")  # runs before --policy predicted for no family
         policy = None if policy in (None, "none") else policy
-        calibrated, cal_intervals, report["calibration_skipped"] = calibrate_rows(rows, policy)
+        mode = report["params"].get("control_mode", "position")  # runs before the flag scored as position
+        calibrated, cal_intervals, report["calibration_skipped"] = calibrate_rows(rows, policy, mode)
         report["summary"] = summarise(rows, calibrated, cal_intervals)
         png = (args.out or args.from_json).with_suffix(".png")
         scatter(rows, calibrated, png)
         report["scatter_png"] = str(png)
         emit(report, args.out or args.from_json)
         return
-    import _metaworld
 
     policy = None if args.policy == "none" else args.policy
     saved = _saved_rates(args) if args.measured_from else None
@@ -325,12 +329,12 @@ def main() -> None:
                 took = time.perf_counter()
                 row = {"name": name, "task": task, "defect": kind, "severity": severity,
                        **measure(root, workspace, task, list(range(args.seed, args.seed + seeds)), rollouts,
-                                 hidden, epochs, policy, None if saved is None else saved[name])}
+                                 hidden, epochs, policy, args.control_mode, None if saved is None else saved[name])}
                 row["seconds"] = round(time.perf_counter() - took, 1)
                 rows.append(row)
                 print(f"{name}: predicted {row['predicted']:.2f}, measured {row['measured']:.2f} "
                       f"({row['seconds']} s)", file=sys.stderr, flush=True)
-        calibrated, cal_intervals, why_not = calibrate_rows(rows, policy)
+        calibrated, cal_intervals, why_not = calibrate_rows(rows, policy, args.control_mode)
         report = {"params": params(args), "machine": machine(), "tasks": list(tasks),
                   "demos_per_condition": demos_n, "seeds": seeds, "rollouts_per_seed": rollouts,
                   "policy": f"behaviour cloning, MLP {hidden}, {epochs} epochs (scikit-learn)",

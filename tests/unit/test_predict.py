@@ -71,6 +71,19 @@ def test_recording_twice_keeps_both_and_later_predictions_lean_on_them(clean, ho
         assert ds.sql("SELECT count(*) AS n FROM outcomes")["n"][0] == 2
 
 
+def test_outcomes_are_blended_only_into_predictions_scored_by_their_control_mode(clean, home):
+    result = _invoke("predict", clean, "--control-mode", "velocity", "--record-outcome", 0.4, "--json")
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.output)["control_mode"] == "velocity"
+    assert json.loads(_invoke("outcomes", "--json").output)[0]["control_mode"] == "velocity"
+    position = json.loads(_invoke("predict", clean, "--json").output)
+    velocity = json.loads(_invoke("predict", clean, "--control-mode", "velocity", "--json").output)
+    assert position["control_mode"] == "position" and position["notes"]
+    assert position["outcomes_used"]["n"] == 0 and velocity["outcomes_used"]["n"] == 1
+    bad = _invoke("predict", clean, "--control-mode", "torque")
+    assert bad.exit_code == 3 and len(bad.output.strip().splitlines()) == 1, bad.output
+
+
 def test_an_outcome_interrupted_mid_write_leaves_no_record(clean, home, monkeypatch):
     assert _invoke("predict", clean, "--record-outcome", 0.5).exit_code == 0
 

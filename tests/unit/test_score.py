@@ -53,6 +53,28 @@ def test_points_follow_the_curve_table(make_dataset):
     assert result["score"] == pytest.approx(100 * total / possible, abs=0.05)
 
 
+def test_velocity_commands_are_scored_by_the_velocity_curves(make_dataset):
+    root = make_dataset(n_episodes=10, defects=HEAVY, seed=2)
+    with calibra.open(root) as ds:
+        values = ds.sql("SELECT vel_disc_rate FROM episode_metrics")["vel_disc_rate"].to_numpy()
+        guessed, velocity = ds.score(), ds.score(control_mode="velocity")
+    assert guessed["control_mode"] == "position" and "control mode unknown" in guessed["notes"][0]
+    assert velocity["control_mode"] == "velocity" and velocity["notes"] == []
+
+    def metrics(result):
+        return {m["metric"]: m for d in result["dimensions"].values() for m in d["metrics"]}
+
+    for result, mode in ((guessed, "position"), (velocity, "velocity")):
+        curve = next(c for c in score_report.curves(mode) if c["metric"] == "vel_disc_rate")
+        expected = np.clip((curve["bad"] - values) / (curve["bad"] - curve["good"]), 0, 1).mean()
+        assert metrics(result)["vel_disc_rate"]["points"] == pytest.approx(expected)
+    assert metrics(velocity)["vel_disc_rate"]["points"] > metrics(guessed)["vel_disc_rate"]["points"]
+    assert metrics(velocity)["ldlj"] == metrics(guessed)["ldlj"]  # one curve for any mode
+    assert [c["metric"] for c in score_report.curves("velocity")] == [c["metric"] for c in score_report.curves()]
+    result = CliRunner().invoke(app, ["score", str(root), "--control-mode", "torque"])
+    assert result.exit_code == 3 and len(result.output.strip().splitlines()) == 1, result.output
+
+
 @pytest.mark.parametrize("value,code,category", [
     (100, ExitCode.OK, "Excellent"), (90, ExitCode.OK, "Excellent"), (75, ExitCode.OK, "Good"),
     (74.9, ExitCode.WARN, "Fair"), (60, ExitCode.WARN, "Fair"), (40, ExitCode.WARN, "Poor"),
