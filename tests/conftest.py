@@ -10,6 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# pytest-xdist gives each worker COLUMNS=80, its terminal's width: the commands under test would read
+# it as a terminal's and squeeze their tables, where their output here is a pipe's, which has none.
+os.environ.pop("COLUMNS", None)
+
 from calibra.synth import simulate_dataset, write_lerobot_v21
 
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
