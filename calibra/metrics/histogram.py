@@ -11,8 +11,9 @@ BINS = 32
 
 
 def entropy_batch(b: Batch, low, high, bins: int = BINS) -> np.ndarray:
-    """Per episode: mean over dimensions of the Shannon entropy (bits) of a ``bins``-bin histogram
-    over [low, high] of that dimension. One bincount over (episode, dimension, bin) for all."""
+    """Per episode: mean over the dimensions with a range (high > low) of the Shannon entropy (bits)
+    of a ``bins``-bin histogram over [low, high] of that dimension; 0 where no dimension has one.
+    One bincount over (episode, dimension, bin) for all."""
     x, seg, n = b.x, b.seg, b.n
     dims = x.shape[1]
     low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
@@ -27,9 +28,14 @@ def entropy_batch(b: Batch, low, high, bins: int = BINS) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         p = hist / totals
         bits = -np.sum(np.where(p > 0, p * np.log2(np.where(p > 0, p, 1.0)), 0.0), axis=2)
-    bits[:, ~(high > low)] = 0.0  # a dimension without range has no entropy
     bits[totals[:, :, 0] == 0] = 0.0
-    out = bits.mean(axis=1) if dims else np.full(n, np.nan)
+    # A dimension that never moves over the range (padding, an object that is never touched) is
+    # no part of what the data covers: zero_variance_dims reports it, the mean leaves it out.
+    ranged = high > low
+    if not dims:
+        out = np.full(n, np.nan)
+    else:
+        out = bits[:, ranged].mean(axis=1) if ranged.any() else np.zeros(n)
     out[sg.counts(seg, n) == 0] = np.nan
     return out
 

@@ -9,7 +9,7 @@ from calibra.metrics.histogram import dataset_range_entropy, episode_entropy
 
 @metric(
     name="action_entropy_bits_per_dim",
-    version=1,
+    version=2,
     analyzer="coverage",
     unit="bits",
     better="higher",
@@ -17,7 +17,7 @@ from calibra.metrics.histogram import dataset_range_entropy, episode_entropy
     relative=True,
     negligible=0.1,
     description=("Shannon entropy of a 32-bin histogram per action dimension over the dataset's range of that "
-                 "dimension, averaged over dimensions (0 to 5 bits)."),
+                 "dimension, averaged over the dimensions that have a range (0 to 5 bits)."),
     citation="Shannon 1948; state-visitation entropy as a coverage measure (Hazan et al. 2019, ICML)",
 )
 def action_entropy_bits_per_dim(f: Frames) -> np.ndarray:
@@ -26,6 +26,6 @@ def action_entropy_bits_per_dim(f: Frames) -> np.ndarray:
 
 def compute_action_entropy(x, low=None, high=None) -> float:
     """Shannon entropy in bits of a 32-bin histogram per dimension over [low, high] (the dataset's
-    range of that dimension; the episode's own when not given), averaged over dimensions. A
-    dimension with no range has zero entropy. At most log2(32) = 5 bits."""
+    range of that dimension; the episode's own when not given), averaged over the dimensions with a
+    range; 0 where none has one. At most log2(32) = 5 bits."""
     return episode_entropy(x, low, high)

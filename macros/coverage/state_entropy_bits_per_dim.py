@@ -9,7 +9,7 @@ from calibra.metrics.histogram import dataset_range_entropy, episode_entropy
 
 @metric(
     name="state_entropy_bits_per_dim",
-    version=1,
+    version=2,
     analyzer="coverage",
     unit="bits",
     better="higher",
@@ -17,7 +17,7 @@ from calibra.metrics.histogram import dataset_range_entropy, episode_entropy
     relative=True,
     negligible=0.1,
     description=("Shannon entropy of a 32-bin histogram per state dimension over the dataset's range of that "
-                 "dimension, averaged over dimensions (0 to 5 bits)."),
+                 "dimension, averaged over the dimensions that have a range (0 to 5 bits)."),
     citation="Shannon 1948; state-visitation entropy as a coverage measure (Hazan et al. 2019, ICML)",
 )
 def state_entropy_bits_per_dim(f: Frames) -> np.ndarray:

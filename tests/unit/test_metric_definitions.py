@@ -90,6 +90,17 @@ def test_entropy_bounds_and_grasps():
     assert metrics.compute_grasp_events(g) == 2
 
 
+def test_a_dimension_without_range_leaves_the_entropy_where_the_moving_ones_put_it():
+    # Metaworld's state pads its second object with zeros: 7 of 39 dimensions never move.
+    moving = np.random.default_rng(3).uniform(-1, 1, size=(200, 2))
+    padded = np.c_[moving, np.zeros((200, 3))]
+    low, high = np.r_[-1.0, -1.0, 0, 0, 0], np.r_[1.0, 1.0, 0, 0, 0]
+    assert metrics.compute_state_entropy(padded, low, high) == pytest.approx(
+        metrics.compute_state_entropy(moving, low[:2], high[:2]))
+    assert metrics.compute_state_entropy(moving, low[:2], high[:2]) > 4.5
+    assert metrics.compute_state_entropy(np.zeros((50, 3)), np.zeros(3), np.zeros(3)) == 0
+
+
 def test_near_duplicates_are_found_and_only_they():
     episodes = [_reach(300, seed=s)[0] for s in range(12)]
     episodes.append(episodes[3] + 1e-5)
