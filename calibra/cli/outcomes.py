@@ -19,8 +19,9 @@ def outcomes(
     workspace: common.Workspace = None,
     json_out: common.JsonFlag = False,
 ) -> None:
-    """List the measured outcomes in the workspace, oldest first: when, dataset, policy, measured
-    and predicted success, the predictor's version and the note.
+    """List the measured outcomes in the workspace, oldest first: when, dataset, policy, the control
+    mode its features were scored by, measured and predicted success, the predictor's version and
+    the note.
 
     Example: calibra outcomes --policy act --export outcomes.jsonl
     """
@@ -36,8 +37,9 @@ def outcomes(
         wrote = f" (wrote an empty {export})" if export is not None else ""
         common.out.print(f"no outcome recorded yet: calibra predict DATASET --record-outcome RATE{wrote}")
         return
-    common.print_table(["recorded", "dataset", "policy", "measured", "predicted", "predictor", "note"],
-                       [[str(r["recorded_at"])[:19], r["dataset"], r["policy"] or "any", f"{r['measured']:.2f}",
+    common.print_table(["recorded", "dataset", "policy", "control", "measured", "predicted", "predictor", "note"],
+                       [[str(r["recorded_at"])[:19], r["dataset"], r["policy"] or "any", r["control_mode"],
+                         f"{r['measured']:.2f}",
                          f"{r['predicted']:.2f}" if r["predicted"] is not None else "—", r["predictor_version"],
                          r["note"] or ""] for r in rows])
     if export is not None:

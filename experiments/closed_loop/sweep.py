@@ -254,12 +254,28 @@ def scatter(rows: list[dict], calibrated, path: Path) -> None:
     plt.close(fig)
 
 
+def _packages() -> dict[str, str | None]:
+    """The versions that decide the measured rates: a new simulator, learner or numpy may move them
+    at the same seed (the rates of two runs compare only where these agree)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in ("metaworld", "mujoco", "gymnasium", "scikit-learn", "numpy"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
+
+
 def _saved_rates(args) -> dict[str, list[float]]:
     """Condition name -> measured rates by seed, from a saved run made with the same recording
     and measuring parameters (anything else would pair rates with other datasets)."""
     report = json.loads(args.measured_from.read_text())
     same = ("seed", "demos", "seeds", "rollouts", "quick", "tasks")
     differ = [k for k in same if report["params"].get(k) != getattr(args, k)]
+    saved, now = report.get("packages") or {}, _packages()  # runs before the field held none
+    differ += [f"{k} ({saved[k]} there, {now.get(k)} here)" for k in saved if saved[k] != now.get(k)]
     if differ:
         sys.exit(f"{args.measured_from}: made with other {', '.join(differ)}; its rates are not this run's")
     return {r["name"]: r["measured_by_seed"] for r in report["conditions"]}
@@ -335,7 +351,7 @@ def main() -> None:
                 print(f"{name}: predicted {row['predicted']:.2f}, measured {row['measured']:.2f} "
                       f"({row['seconds']} s)", file=sys.stderr, flush=True)
         calibrated, cal_intervals, why_not = calibrate_rows(rows, policy, args.control_mode)
-        report = {"params": params(args), "machine": machine(), "tasks": list(tasks),
+        report = {"params": params(args), "machine": machine(), "packages": _packages(), "tasks": list(tasks),
                   "demos_per_condition": demos_n, "seeds": seeds, "rollouts_per_seed": rollouts,
                   "policy": f"behaviour cloning, MLP {hidden}, {epochs} epochs (scikit-learn)",
                   "summary": summarise(rows, calibrated, cal_intervals), "calibration_skipped": why_not,

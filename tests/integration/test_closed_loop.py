@@ -45,3 +45,10 @@ def test_the_quick_sweep_runs_end_to_end(tmp_path):
     other = subprocess.run([sys.executable, str(SWEEP), "--quick", "--seed", "1", "--measured-from", str(out)],
                            capture_output=True, text=True, timeout=600)
     assert other.returncode != 0 and "made with other seed" in other.stderr
+    assert report["packages"]["metaworld"] and report["packages"]["scikit-learn"]
+    report["packages"]["numpy"] = "0.0"  # rates measured under another numpy are not this run's either
+    older = tmp_path / "older.json"
+    older.write_text(json.dumps(report))
+    refused = subprocess.run([sys.executable, str(SWEEP), "--quick", "--measured-from", str(older)],
+                             capture_output=True, text=True, timeout=600)
+    assert refused.returncode != 0 and "numpy (0.0 there" in refused.stderr, refused.stderr[-2000:]

@@ -76,6 +76,7 @@ def test_outcomes_are_blended_only_into_predictions_scored_by_their_control_mode
     assert result.exit_code == 0, result.output
     assert json.loads(result.output)["control_mode"] == "velocity"
     assert json.loads(_invoke("outcomes", "--json").output)[0]["control_mode"] == "velocity"
+    assert "velocity" in _invoke("outcomes").output
     position = json.loads(_invoke("predict", clean, "--json").output)
     velocity = json.loads(_invoke("predict", clean, "--control-mode", "velocity", "--json").output)
     assert position["control_mode"] == "position" and position["notes"]
