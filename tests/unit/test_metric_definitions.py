@@ -91,7 +91,7 @@ def test_entropy_bounds_and_grasps():
 
 
 def test_a_dimension_without_range_leaves_the_entropy_where_the_moving_ones_put_it():
-    # Metaworld's state pads its second object with zeros: 7 of 39 dimensions never move.
+    # Metaworld's state pads its second object with zeros: 14 of its 39 dimensions never move.
     moving = np.random.default_rng(3).uniform(-1, 1, size=(200, 2))
     padded = np.c_[moving, np.zeros((200, 3))]
     low, high = np.r_[-1.0, -1.0, 0, 0, 0], np.r_[1.0, 1.0, 0, 0, 0]
