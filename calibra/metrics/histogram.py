@@ -31,11 +31,13 @@ def entropy_batch(b: Batch, low, high, bins: int = BINS) -> np.ndarray:
     bits[totals[:, :, 0] == 0] = 0.0
     # A dimension that never moves over the range (padding, an object that is never touched) is
     # no part of what the data covers: zero_variance_dims reports it, the mean leaves it out.
-    ranged = high > low
-    if not dims:
-        out = np.full(n, np.nan)
-    else:
-        out = bits[:, ranged].mean(axis=1) if ranged.any() else np.zeros(n)
+    # Summed a dimension at a time: numpy's row means of an (n, k) block change in the last bit
+    # with n, and an episode's value must not depend on which episodes share its chunk.
+    ranged = np.flatnonzero(high > low)
+    total = np.zeros(n)
+    for j in ranged:
+        total += bits[:, j]
+    out = total / len(ranged) if len(ranged) else (np.zeros(n) if dims else np.full(n, np.nan))
     out[sg.counts(seg, n) == 0] = np.nan
     return out
 

@@ -101,6 +101,19 @@ def test_a_dimension_without_range_leaves_the_entropy_where_the_moving_ones_put_
     assert metrics.compute_state_entropy(np.zeros((50, 3)), np.zeros(3), np.zeros(3)) == 0
 
 
+def test_an_episodes_entropy_does_not_depend_on_the_episodes_beside_it():
+    # The Ray engine computes an episode in a chunk of its own: its value must be the same bits.
+    from calibra.metrics.histogram import entropy_batch
+    from calibra.metrics.segments import Batch
+
+    rng = np.random.default_rng(5)
+    episodes = [np.c_[rng.normal(size=(90, 17)), np.zeros((90, 2))] for _ in range(5)]
+    low, high = np.r_[np.full(17, -4.0), 0, 0], np.r_[np.full(17, 4.0), 0, 0]
+    together = entropy_batch(Batch.stack([np.arange(90.0)] * 5, episodes), low, high)
+    alone = [entropy_batch(Batch.one(x), low, high)[0] for x in episodes]
+    assert together.tolist() == alone
+
+
 def test_near_duplicates_are_found_and_only_they():
     episodes = [_reach(300, seed=s)[0] for s in range(12)]
     episodes.append(episodes[3] + 1e-5)
