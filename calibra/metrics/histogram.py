@@ -29,8 +29,8 @@ def entropy_batch(b: Batch, low, high, bins: int = BINS) -> np.ndarray:
         p = hist / totals
         bits = -np.sum(np.where(p > 0, p * np.log2(np.where(p > 0, p, 1.0)), 0.0), axis=2)
     bits[totals[:, :, 0] == 0] = 0.0
-    # A dimension that never moves over the range (padding, an object that is never touched) is
-    # no part of what the data covers: zero_variance_dims reports it, the mean leaves it out.
+    # A dimension without a range over the dataset (padding, an object never touched) is no part
+    # of what the data covers: zero_variance_dims reports it, the mean leaves it out.
     # Summed a dimension at a time: numpy's row means of an (n, k) block change in the last bit
     # with n, and an episode's value must not depend on which episodes share its chunk.
     ranged = np.flatnonzero(high > low)
