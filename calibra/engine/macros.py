@@ -168,9 +168,30 @@ def _imported(text: str) -> list[Path]:
     return [path for path in found if path is not None]
 
 
-def calibra_sources(path: Path, text: str | None = None) -> list[Path]:
+class _Sources:
+    """The calibra modules' texts and top-level imports, each read once per scan: twenty metrics
+    share a handful of helper modules, which were read and searched once per metric and again to
+    hash (300 reads for 30 files)."""
+
+    def __init__(self) -> None:
+        self._text: dict[Path, str] = {}
+        self._imports: dict[Path, list[Path]] = {}
+
+    def text(self, path: Path) -> str:
+        if path not in self._text:
+            self._text[path] = path.read_text()
+        return self._text[path]
+
+    def imports(self, path: Path, text: str | None = None) -> list[Path]:
+        if path not in self._imports:
+            self._imports[path] = _imported(self.text(path) if text is None else text)
+        return self._imports[path]
+
+
+def calibra_sources(path: Path, text: str | None = None, sources: _Sources | None = None) -> list[Path]:
     """A Python metric's file and the calibra modules it uses, transitively (itself first): what
     its code hash covers. Read from the import statements: nothing is run."""
+    sources = sources or _Sources()
     seen: dict[Path, None] = {}
     pending = [(path, text)]
     while pending:
@@ -178,8 +199,7 @@ def calibra_sources(path: Path, text: str | None = None) -> list[Path]:
         if current in seen:
             continue
         seen[current] = None
-        used = _imported(source if source is not None else current.read_text())
-        pending += [(p, None) for p in reversed(used) if p not in seen]
+        pending += [(p, None) for p in reversed(sources.imports(current, source)) if p not in seen]
     return list(seen)
 
 
@@ -229,17 +249,19 @@ def _run_for_headers(path: Path, text: str) -> list[tuple[str, dict]]:
             if hasattr(value, ATTRIBUTE) and getattr(value, "__module__", None) == module.__name__]
 
 
-def parse_python(path: Path) -> list[Macro]:
+def parse_python(path: Path, sources: _Sources | None = None) -> list[Macro]:
     """The ``@metric`` functions of one Python file, as registry entries. The headers are read
     from the source, not run: a command whose metrics are materialised never imports a metric's
-    module (nor numpy); the kernel is loaded when first computed."""
+    module (nor numpy); the kernel is loaded when first computed. ``sources``: the calibra
+    modules already read in this scan."""
+    sources = sources or _Sources()
     text = path.read_text()
     try:
         tree = ast.parse(text, str(path))
     except SyntaxError as e:
         raise CalibraError(f"{path}: the metric's Python does not parse (line {e.lineno}: {e.msg})") from None
     headers = _headers(tree) or _run_for_headers(path, text)
-    sources = [text, *(p.read_text() for p in calibra_sources(path, text)[1:])]
+    texts = [text, *(sources.text(p) for p in calibra_sources(path, text, sources)[1:])]
     found = []
     for function, header in headers:
         try:
@@ -251,7 +273,7 @@ def parse_python(path: Path) -> list[Macro]:
             name=spec.name, version=spec.version, analyzer=spec.analyzer, unit=spec.unit, better=spec.better,
             view=PYTHON_VIEW, args=spec.needs, description=spec.description, citation=spec.citation,
             negligible=float(spec.negligible), path=path, body=text,
-            relative=spec.relative, table=spec.table, code_hash=_digest(*sources), function=function,
+            relative=spec.relative, table=spec.table, code_hash=_digest(*texts), function=function,
         ))
     return found
 
@@ -280,8 +302,9 @@ def scan(root: Path | None = None) -> dict[str, Macro]:
     key = (str(root), tuple((str(p), p.stat().st_mtime_ns, p.stat().st_size) for p in paths))
     if key not in _SCANNED:
         latest: dict[str, Macro] = {}
+        sources = _Sources()
         for path in paths:
-            for macro in [parse(path)] if path.suffix == ".sql" else parse_python(path):
+            for macro in [parse(path)] if path.suffix == ".sql" else parse_python(path, sources):
                 if macro.name not in latest or macro.version > latest[macro.name].version:
                     latest[macro.name] = macro
         _SCANNED[key] = dict(sorted(latest.items(), key=lambda kv: (ANALYZERS.index(kv[1].analyzer), kv[0])))
