@@ -24,8 +24,8 @@ def control_mode(cat: Catalog, reference: dict | None = None, requested: str | N
     mode = requested or (reference or {}).get("control_mode") or cat.info.get("control_mode")
     if mode in CONTROL_MODES:
         return mode, None
-    return "position", ("control mode unknown: position thresholds and curves applied (pass --control-mode velocity for "
-                        "velocity or end-effector-delta actions)")
+    return "position", ("control mode unknown: position thresholds and curves applied (pass --control-mode "
+                        "velocity for velocity or end-effector-delta actions)")
 
 
 def scalar_metrics(cat: Catalog) -> list[str]:
