@@ -54,7 +54,7 @@ def _facts(ds: Dataset, spec: DatasetSpec, home, previous: dict | None) -> Facts
     return Facts(
         metrics=metrics,
         level=fetch_rows(ds.con, "SELECT * FROM dataset_level")[0],
-        score=ds.score(reference)["score"],
+        score=ds.score(reference, spec.control_mode)["score"],
         verdict=certificate["verdict"],
         certify_failures=certificate["failures"],
         reference=reference,

@@ -187,3 +187,21 @@ def test_history_reads_the_projects_workspace_whatever_calibra_home_says(project
 def test_the_run_table_is_whole_in_a_pipe(project):
     result = _invoke("run", project)
     assert "…" not in result.stdout.split("all checks")[0].split("checks failed")[0]
+
+
+def test_a_datasets_control_mode_reaches_its_score(tmp_path, make_dataset):
+    # Velocity commands read through the velocity curves: the run's score is the one `calibra
+    # score --control-mode velocity` gives, not the position one.
+    import calibra
+
+    root = make_dataset(n_episodes=8, defects={"jerk_spikes": 0.5}, seed=2, name="spiky")
+    folder = tmp_path / "lab"
+    folder.mkdir()
+    assert _invoke("init", folder, "--dataset", f"a={root}").exit_code == 0
+    text = (folder / "calibra.yml").read_text()
+    (folder / "calibra.yml").write_text(text.replace(f"source: {root}", f"source: {root}\n    control_mode: velocity"))
+    report = json.loads(_invoke("run", folder, "--json").stdout)
+    got = next(r["value"] for r in report["datasets"][0]["results"] if r["check"] == "score >= 60")
+    with calibra.open(str(root), workspace=folder / ".calibra") as ds:
+        velocity, position = ds.score(control_mode="velocity")["score"], ds.score()["score"]
+    assert velocity != position and got == velocity
