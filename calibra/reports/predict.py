@@ -66,12 +66,9 @@ def model(home: Path | None, policy: str | None) -> dict:
             "seen": fitted.get("seen_badness", {}), "prior": weights}
 
 
-def features(cat: Catalog, policy: str | None, reference: dict | None = None,
-             scored: dict | None = None, control_mode: str | None = None) -> tuple[dict, dict]:
-    """feature -> badness in [0, 1] (None where unmeasured), and feature -> the dataset's value.
-    ``scored``: the dataset's score against the same reference and control mode, where the caller
-    has it already."""
-    scored = scored or score_report.score(cat, reference, control_mode)
+def features(cat: Catalog, policy: str | None, scored: dict) -> tuple[dict, dict]:
+    """feature -> badness in [0, 1] (None where unmeasured), and feature -> the dataset's value;
+    ``scored``: the dataset's score (against the reference and by the control mode predicted for)."""
     bad, value = {}, {}
     for dim in scored["dimensions"].values():
         for m in dim["metrics"]:
@@ -170,7 +167,7 @@ def predict(cat: Catalog, policy: str | None = None, reference: dict | None = No
     picks the score curves the features are read through."""
     check_policy(policy)
     scored = scored or score_report.score(cat, reference, control_mode)
-    bad, value = features(cat, policy, reference, scored)
+    bad, value = features(cat, policy, scored)
     e = estimate(bad, cat.folder.parents[1], policy, reference["name"] if reference else None,
                  scored["control_mode"])
     m, base = e["model"], e["heuristic"]

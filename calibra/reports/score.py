@@ -142,9 +142,9 @@ def markdown() -> str:
              "what the dimension is worth; the score is the points earned over the points of the measured",
              "dimensions, times 100. With `--reference NAME` each curve starts at the reference's 90th",
              "percentile (10th where higher is better) and keeps its width.", "",
-             f"Categories: {', '.join(f'{n} ≥ {lo}' for lo, n, _ in CATEGORIES[:-1])}, else Critical. "
              "A metric with a curve per control mode (position, velocity) is scored by the one for the "
              "dataset's mode (`--control-mode`, else the reference's, else position); `any` applies to both.", "",
+             f"Categories: {', '.join(f'{n} ≥ {lo}' for lo, n, _ in CATEGORIES[:-1])}, else Critical. "
              f"Exit code 0 at {PASS_SCORE} or more, 1 from {FAIL_SCORE} to {PASS_SCORE}, 2 below {FAIL_SCORE}.", "",
              "| dimension | points | what it measures |", "| --- | ---: | --- |"]
     lines += [f"| {d['dimension']} | {d['max_points']} | {d['description']} |" for d in dimensions()]
