@@ -35,6 +35,8 @@ sys.path.insert(0, str(HERE))
 import _metaworld  # noqa: E402
 from _report import emit, machine, params  # noqa: E402
 
+from calibra.reports.profile import CONTROL_MODES  # noqa: E402
+
 TASKS = ("reach-v3", "push-v3", "button-press-topdown-v3")
 # (defect type, severity label, how): corrupt = calibra.synth.corrupt.Corruption fields
 SEVERITIES = {
@@ -88,9 +90,9 @@ def build(kind: str, severity, clean_root: Path, demos: list, failed: list, out:
 def measure(root: Path, workspace: Path, task: str, seeds: list[int], rollouts: int, hidden, epochs: int,
             policy: str | None, control_mode: str, measured: list[float] | None = None) -> dict:
     """calibra's prediction of the dataset (for ``policy``'s family, and for no family, its actions
-    read as ``control_mode`` commands), and the
-    success rate of BC policies trained on it; ``measured``: those rates, taken from a saved run
-    of the same seed instead (no training, no rollouts)."""
+    read as ``control_mode`` commands), and the success rate of BC policies trained on it;
+    ``measured``: those rates, taken from a saved run of the same seed instead (no training, no
+    rollouts)."""
     import _bc
 
     import calibra
@@ -290,7 +292,7 @@ def main() -> None:
     ap.add_argument("--rollouts", type=int, default=20)
     ap.add_argument("--policy", default="bc", help="the family calibra predicts for (default bc: single-step "
                                                     "behaviour cloning, the policy this sweep trains); 'none' for none")
-    ap.add_argument("--control-mode", choices=("position", "velocity"), default=_metaworld.CONTROL_MODE,
+    ap.add_argument("--control-mode", choices=CONTROL_MODES, default=_metaworld.CONTROL_MODE,
                     help="how calibra reads the actions (default velocity: Metaworld's actions move the "
                          "end effector's mocap target by a delta each step)")
     ap.add_argument("--seed", type=int, default=0, help="first seed: the demonstrations, training and rollouts all "
