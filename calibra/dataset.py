@@ -92,7 +92,7 @@ class Dataset:
         Args:
             reference: a reference profile's name or the profile itself: score against its spread.
             control_mode: position or velocity: the curves of that mode (default: the reference's,
-                else position).
+                else what the frames show, else position).
         """
         return score_report.score(self._cat, self._reference(reference), check_control_mode(control_mode))
 
@@ -103,7 +103,8 @@ class Dataset:
         Args:
             reference: a reference profile's name or the profile: also warn where this dataset is worse.
             policy: act, diffusion, gr00t, pi0 or bc: apply that family's thresholds.
-            control_mode: position or velocity (default: the reference's, else position).
+            control_mode: position or velocity (default: the reference's, else what the frames
+                show, else position).
             strict: warnings count as failures.
         """
         return certify_report.certify(self._cat, self._reference(reference), policy, control_mode, strict)

@@ -53,7 +53,7 @@ Reference = Annotated[str | None, typer.Option(
 ControlMode = Annotated[str | None, typer.Option(
     "--control-mode", help="position or velocity (end-effector deltas count as velocity): how the actions command "
                            "the robot, which picks the thresholds and score curves (default: the reference's, "
-                           "else position).")]
+                           "else what the frames show, else position).")]
 Engine = Annotated[str | None, typer.Option(
     "--engine", envvar="CALIBRA_ENGINE", help="embedded (default: this process) or ray (the per-episode metrics "
                                                "as Ray tasks; pip install 'calibra-robotics[ray]').")]

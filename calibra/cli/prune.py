@@ -14,6 +14,7 @@ from calibra.engine import workspace as ws
 from calibra.errors import BadInput
 from calibra.policies import POLICY_NAMES
 from calibra.reports.audit import check_policy
+from calibra.reports.profile import check_control_mode
 
 _T = Thresholds()
 
@@ -63,6 +64,7 @@ def prune(
         help="With --policy: the entropy's weight.")] = DEFAULT_ENTROPY_WEIGHT,
     keep_failed: Annotated[bool, typer.Option(
         "--keep-failed", help="Keep demonstrations the source marks success=False (dropped by default).")] = False,
+    control_mode: common.ControlMode = None,
     seed: Annotated[int, typer.Option(help="Random seed (kcenter's start, random).")] = 0,
     export: Annotated[Path | None, typer.Option(
         "--export", help="Write the coreset as a LeRobot dataset in DIR.")] = None,
@@ -78,6 +80,7 @@ def prune(
     # Every option is checked before landing: a bad value costs nothing and overwrites nothing.
     check_policy(policy)
     check_options(keep, strategy)
+    check_control_mode(control_mode)
     if not 0 <= entropy_weight <= 1:
         raise BadInput(str(entropy_weight), "--entropy-weight must be in [0, 1]")
     if export:
@@ -86,7 +89,8 @@ def prune(
     with common.opened(dataset, src, quiet=json_out) as ds:
         result = ds.prune(keep=keep, strategy=strategy, thresholds=thresholds, quality_filter=quality_filter,
                           quality_only=quality_only, policy=policy, entropy_weight=entropy_weight, seed=seed,
-                          keep_failed=keep_failed, export=export, export_version=export_version)
+                          keep_failed=keep_failed, control_mode=control_mode, export=export,
+                          export_version=export_version)
     if out:
         ws.write_text(out, common.to_json(result) + "\n")
     if json_out:

@@ -72,7 +72,7 @@ def _select(strategy: str, X: np.ndarray, k: int, rng, weights, cat: Catalog, po
 def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresholds: Thresholds | None = None,
            quality_filter: bool | None = None, quality_only: bool = False, policy: str | None = None,
            entropy_weight: float = DEFAULT_ENTROPY_WEIGHT, seed: int = 0, candidates: list[int] | None = None,
-           keep_failed: bool = False) -> dict:
+           keep_failed: bool = False, control_mode: str | None = None) -> dict:
     """Choose a coreset of ``keep`` of the episodes and return it (nothing is written).
 
     Args:
@@ -87,6 +87,8 @@ def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresho
             for an experiment, say.
         keep_failed: keep the demonstrations the source marks as failed (success=False); by default
             they are dropped whether or not the quality filter runs.
+        control_mode: position or velocity: the score curves the episodes' quality is read by
+            (default: as score resolves it, see calibra.reports.profile.control_mode).
     """
     check_options(keep, strategy)
     thresholds = thresholds or Thresholds()
@@ -113,7 +115,7 @@ def choose(cat: Catalog, keep: float = 0.3, strategy: str = "diversity", thresho
         raise CalibraError(_nothing_passes(cat.info["source"], [failures[e] for e in fail_ids], params))
     asked = coreset_size(keep, len(ids))
     k = min(asked, len(pool_ids))
-    quality = episode_quality(cat)
+    quality = episode_quality(cat, control_mode)
     rng = np.random.default_rng(seed)
     info: dict = {}
     if quality_only:

@@ -86,9 +86,9 @@ def diagnose_regime(cat: Catalog, thresholds: Thresholds | None = None) -> dict:
     }
 
 
-def episode_quality(cat: Catalog) -> dict[int, float]:
+def episode_quality(cat: Catalog, control_mode: str | None = None) -> dict[int, float]:
     """episode_index -> quality in [0, 1] (the weighted mean of its score-curve points, by the
-    curves of the control mode landing recorded, else position's)."""
-    curves = score_report.curves(resolve_control_mode(cat)[0])
+    curves of ``control_mode``, else of the mode score would use)."""
+    curves = score_report.curves(resolve_control_mode(cat, None, control_mode)[0])
     out = score_report.run_on_curves(cat, "coreset/episode_quality", curves)
     return {r["episode_index"]: r["quality"] for r in out}

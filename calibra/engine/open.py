@@ -5,9 +5,9 @@ from pathlib import Path
 
 import duckdb
 
-from calibra.engine import catalog, landing, macros, memory, pairs
+from calibra.engine import catalog, control_mode, landing, macros, memory, pairs
 from calibra.engine import workspace as ws
-from calibra.engine.materialise import Materialisation, materialise
+from calibra.engine.materialise import Materialisation, materialise, options_of
 
 
 @dataclass
@@ -34,6 +34,7 @@ def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
     # A file changed since the build (overwritten by a user's COPY, say) makes the catalog rebuild:
     # the materialiser then recomputes whatever it cannot read.
     return (info.get("catalog_signature") == catalog.signature(registry)
+            and "control_mode_read" in info  # a build before the control mode was read from the data
             and all((folder / name).exists() for name in BUILT_FILES[:4])
             and ws.stamps_match(folder, info.get("catalog_stamps"))
             and info.get("history_views", False) == (catalog.history_runs(folder) is not None)
@@ -68,6 +69,8 @@ def open_catalog(source: str, workspace=None, action_key=None, state_key=None, o
         report, constants, metrics = materialise(con, folder, registry, info, on_step, engine)
         memory.release()
         catalog.define_constants(con, folder, info, constants)
+        info["control_mode_read"] = control_mode.read(con, folder, info, metrics["episode_index"].to_list(),
+                                                     options_of(info))
         # Only the signature from here on: the other columns (a third of the table) go first.
         metrics = metrics.select([c for c in ("episode_index", pairs.FEATURE) if c in metrics.columns])
         memory.release()

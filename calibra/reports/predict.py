@@ -163,7 +163,7 @@ def predict(cat: Catalog, policy: str | None = None, reference: dict | None = No
             scored: dict | None = None, control_mode: str | None = None) -> dict:
     """The prediction for an open dataset as plain data (what ``calibra predict --json`` prints);
     ``scored``: its score against ``reference`` and ``control_mode``, where the caller computed it
-    already. ``control_mode``: position or velocity (default: the reference's, else position), which
+    already. ``control_mode``: position or velocity (default: as score resolves it), which
     picks the score curves the features are read through."""
     check_policy(policy)
     scored = scored or score_report.score(cat, reference, control_mode)

@@ -20,10 +20,16 @@ def check_control_mode(mode: str | None) -> str | None:
 
 def control_mode(cat: Catalog, reference: dict | None = None, requested: str | None = None) -> tuple[str, str | None]:
     """How the dataset's actions command the robot, and a note where that is a guess: ``requested``,
-    else the reference profile's, else what landing recorded; position where none says."""
+    else the reference profile's, else what landing recorded, else what the frames show
+    (calibra.engine.control_mode); position where none says."""
     mode = requested or (reference or {}).get("control_mode") or cat.info.get("control_mode")
     if mode in CONTROL_MODES:
         return mode, None
+    read = cat.info.get("control_mode_read")
+    if read:
+        return read["mode"], (f"control mode read from the data: {read['mode']} (of {read['episodes']} episodes read, "
+                              f"{read['velocity_episodes']} move the state by the action's value, as a velocity "
+                              "command does; pass --control-mode to say otherwise)")
     return "position", ("control mode unknown: position thresholds and curves applied (pass --control-mode "
                         "velocity for velocity or end-effector-delta actions)")
 

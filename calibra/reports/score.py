@@ -75,8 +75,8 @@ def run_on_curves(cat: Catalog, template: str, rows: list[dict]) -> list[dict]:
 
 def score(cat: Catalog, reference: dict | None = None, control_mode: str | None = None) -> dict:
     """The score of an open dataset as plain data (what ``calibra score --json`` prints).
-    ``control_mode``: position or velocity (default: the reference's, else what landing recorded,
-    else position).
+    ``control_mode``: position or velocity (default: as calibra.reports.profile.control_mode
+    resolves it: the reference's, else what landing recorded, else what the frames show, else position).
 
     Returns:
         ``score`` (0-100), ``category``, ``dimensions`` (name -> points, max_points, metrics),
@@ -143,7 +143,8 @@ def markdown() -> str:
              "dimensions, times 100. With `--reference NAME` each curve starts at the reference's 90th",
              "percentile (10th where higher is better) and keeps its width.", "",
              "A metric with a curve per control mode (position, velocity) is scored by the one for the "
-             "dataset's mode (`--control-mode`, else the reference's, else position); `any` applies to both.", "",
+             "dataset's mode (`--control-mode`, else the reference's, else what the frames show, else "
+             "position); `any` applies to both.", "",
              f"Categories: {', '.join(f'{n} ≥ {lo}' for lo, n, _ in CATEGORIES[:-1])}, else Critical. "
              f"Exit code 0 at {PASS_SCORE} or more, 1 from {FAIL_SCORE} to {PASS_SCORE}, 2 below {FAIL_SCORE}.", "",
              "| dimension | points | what it measures |", "| --- | ---: | --- |"]

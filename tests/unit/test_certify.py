@@ -68,10 +68,10 @@ def test_thresholds_depend_on_control_mode_and_are_data(make_dataset):
     assert position["notes"] == [] and velocity["control_mode"] == "velocity"
 
 
-def test_unknown_mode_is_said_and_bad_flags_exit_3(make_dataset):
+def test_the_mode_read_from_the_data_is_said_and_bad_flags_exit_3(make_dataset):
     root = make_dataset(n_episodes=6)
     _, data = _certify([str(root)])
-    assert data["control_mode"] == "position" and "control mode unknown" in data["notes"][0]
+    assert data["control_mode"] == "position" and "read from the data: position" in data["notes"][0]
     for args in (["--policy", "rt1"], ["--control-mode", "torque"], ["--reference", "nope"]):
         result = CliRunner().invoke(app, ["certify", str(root), *args])
         assert result.exit_code == 3, args

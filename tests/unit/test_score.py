@@ -58,7 +58,7 @@ def test_velocity_commands_are_scored_by_the_velocity_curves(make_dataset):
     with calibra.open(root) as ds:
         values = ds.sql("SELECT vel_disc_rate FROM episode_metrics")["vel_disc_rate"].to_numpy()
         guessed, velocity = ds.score(), ds.score(control_mode="velocity")
-    assert guessed["control_mode"] == "position" and "control mode unknown" in guessed["notes"][0]
+    assert guessed["control_mode"] == "position" and "read from the data: position" in guessed["notes"][0]
     assert velocity["control_mode"] == "velocity" and velocity["notes"] == []
 
     def metrics(result):
