@@ -77,3 +77,11 @@ def test_sql_macros_equal_numpy_functions(root):
         for name, value in expected.items():
             _close(rows[ep][name], None if value is None else float(value), name, ep)
         assert np.allclose(signatures[ep], compute_signature(a), rtol=1e-6)
+
+
+@pytest.mark.parametrize("root", real_dataset_params("lerobot_"))
+def test_the_control_mode_read_from_the_frames_is_position(root):
+    # Every shared LeRobot arm records joint position targets (experiments/make_references.py).
+    with calibra.open(root) as ds:
+        read = ds.info["control_mode_read"]
+    assert read["mode"] == "position", read

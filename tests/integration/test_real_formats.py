@@ -163,3 +163,17 @@ def test_audit_runs_the_same_on_every_format(source, options):
     report = json.loads(result.stdout)
     assert report["dataset"]["n_episodes"] > 0
     assert {m["metric"] for m in report["metrics"]} >= {"jitter_cv", "ldlj", "n_frames"}
+
+
+@pytest.mark.parametrize("source,options,mode", [
+    (FRANKA / "dataset.hdf5", {}, "velocity"), (INDY7 / "dataset.hdf5", {}, "velocity"),
+    (BRIDGE, {"fps": 5}, "velocity"), (LBX, {}, None), (TESTBAG, {"action_topic": "/joint_state"}, "position"),
+], ids=["franka", "indy7", "bridge", "lbx", "testbag"])
+def test_the_control_mode_read_from_the_frames_is_the_recording_s(source, options, mode):
+    # Isaac Lab's IK-relative actions and Bridge's end-effector deltas are velocity commands (the
+    # shipped references say so by hand); the LBX teach bags' state does not follow the command
+    # (nothing pairs: no reading); the test bag's command is its own joint state.
+    _need(source)
+    with calibra.open(source, source_options=options) as ds:
+        read = ds.info["control_mode_read"]
+    assert (read and read["mode"]) == mode, read
