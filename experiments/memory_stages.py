@@ -1,6 +1,6 @@
 """Where a cold `calibra audit` reaches its peak memory: the exact peak resident memory of each
-stage (landing, the frames pass, the per-episode table, the pairs step, the catalog), read from
-the kernel's high-water mark (VmHWM), which is reset when each stage starts
+stage (landing, the frames pass, the per-episode table, the control mode read, the pairs step,
+the catalog), read from the kernel's high-water mark (VmHWM), which is reset when each stage starts
 (/proc/self/clear_refs). A sampler of the resident size misses short spikes; this does not. The
 audit runs in this process, as `calibra audit DATA --json` would, in an empty workspace. Linux only.
 
@@ -102,6 +102,7 @@ def main() -> None:
     stages.wrap(materialise.PythonPass, "run", "frames pass")
     stages.wrap(materialise, "_python_frame", "per-episode table")
     stages.wrap(materialise, "write_dataset_metrics")
+    stages.wrap(engine.control_mode, "read", "control mode read")
     stages.wrap(engine.pairs, "write_pairs", "pairs")
     stages.wrap(engine.catalog, "define_metric_views")
     stages.wrap(engine.catalog, "publish")

@@ -88,9 +88,10 @@ def build(kind: str, severity, clean_root: Path, demos: list, failed: list, out:
 
 
 def measure(root: Path, workspace: Path, task: str, seeds: list[int], rollouts: int, hidden, epochs: int,
-            policy: str | None, control_mode: str, measured: list[float] | None = None) -> dict:
+            policy: str | None, control_mode: str | None, measured: list[float] | None = None) -> dict:
     """calibra's prediction of the dataset (for ``policy``'s family, and for no family, its actions
-    read as ``control_mode`` commands), and the success rate of BC policies trained on it;
+    read as ``control_mode`` commands, or as calibra reads them from the frames where None), and
+    the success rate of BC policies trained on it;
     ``measured``: those rates, taken from a saved run of the same seed instead (no training, no
     rollouts)."""
     import _bc
@@ -101,6 +102,7 @@ def measure(root: Path, workspace: Path, task: str, seeds: list[int], rollouts: 
         prediction = ds.predict(policy=policy, control_mode=control_mode)
         unnamed = ds.predict(control_mode=control_mode) if policy is not None else prediction
         lengths = ds.sql("SELECT n_frames FROM episodes")["n_frames"].to_numpy()
+        read = ds.info.get("control_mode_read")
         frames = None if measured is not None else ds.sql(
             "SELECT state, action FROM steps ORDER BY episode_index, frame_index")
     if measured is not None:
@@ -113,6 +115,7 @@ def measure(root: Path, workspace: Path, task: str, seeds: list[int], rollouts: 
             act = _bc.train(states, actions, seed, hidden, epochs)
             rates.append(_metaworld.rollouts(task, act, rollouts, seed))
     return {"predicted": prediction["predicted"], "interval": prediction["interval"],
+            "control_mode": prediction["control_mode"], "control_mode_read": read and read["mode"],
             "predicted_without_family": unnamed["predicted"],
             "features": prediction["features"], "top_penalties": [p["feature"] for p in prediction["penalties"][:3]],
             "penalised_values": {p["feature"]: p["value"] for p in prediction["penalties"]},
@@ -138,8 +141,8 @@ def _loo_linear(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return out
 
 
-def leave_one_type_out(rows: list[dict], policy: str | None, control_mode: str, same_task: bool = False) -> tuple[
-        list[float | None], list[list[float] | None], str | None]:
+def leave_one_type_out(rows: list[dict], policy: str | None, control_mode: str | None,
+                       same_task: bool = False) -> tuple[list[float | None], list[list[float] | None], str | None]:
     """Each condition predicted after calibrate fitted on the other defect types' outcomes (a clean
     condition: on every other condition); ``same_task``: on those of its own task only, as a lab
     calibrates on its own robot and task's history."""
@@ -166,17 +169,19 @@ def leave_one_type_out(rows: list[dict], policy: str | None, control_mode: str, 
                 outcome_store.record(home, {"dataset": r["name"], "source": r["name"], "fingerprint": None,
                                             "policy": policy, "measured": r["measured"], "predicted": r["predicted"],
                                             "predictor_version": "heuristic-1", "features": r["features"],
-                                            "control_mode": control_mode, "note": "closed loop"})
+                                            "control_mode": r.get("control_mode", control_mode),
+                                            "note": "closed loop"})
             calibrate(home, policy)
             for i in held:
-                e = estimate(rows[i]["features"], home, policy, control_mode=control_mode)
+                e = estimate(rows[i]["features"], home, policy,
+                             control_mode=rows[i].get("control_mode", control_mode))
                 predicted[i], intervals[i] = e["predicted"], e["interval"]
         finally:
             shutil.rmtree(home, ignore_errors=True)
     return predicted, intervals, None
 
 
-def calibrate_rows(rows: list[dict], policy: str | None, control_mode: str) -> tuple[list, list, str | None]:
+def calibrate_rows(rows: list[dict], policy: str | None, control_mode: str | None) -> tuple[list, list, str | None]:
     """Each row's calibrated prediction, fitted on the other defect types of every task and of its
     own task only (``predicted_calibrated``, ``interval_calibrated``, ``predicted_calibrated_on_task``);
     returns the first, its intervals, and why calibration was skipped (None when it ran)."""
@@ -292,9 +297,10 @@ def main() -> None:
     ap.add_argument("--rollouts", type=int, default=20)
     ap.add_argument("--policy", default="bc", help="the family calibra predicts for (default bc: single-step "
                                                     "behaviour cloning, the policy this sweep trains); 'none' for none")
-    ap.add_argument("--control-mode", choices=CONTROL_MODES, default=_metaworld.CONTROL_MODE,
+    ap.add_argument("--control-mode", choices=[*CONTROL_MODES, "read"], default=_metaworld.CONTROL_MODE,
                     help="how calibra reads the actions (default velocity: Metaworld's actions move the "
-                         "end effector's mocap target by a delta each step)")
+                         "end effector's mocap target by a delta each step); read: as calibra reads the "
+                         "mode from each condition's frames, what a user who passes no --control-mode gets")
     ap.add_argument("--seed", type=int, default=0, help="first seed: the demonstrations, training and rollouts all "
                                                         "draw from it, so another value is a fresh sweep")
     ap.add_argument("--out", type=Path, help="also write the JSON here (and the PNG beside it)")
@@ -312,6 +318,7 @@ def main() -> None:
         policy = report["params"].get("policy")  # runs before --policy predicted for no family
         policy = None if policy in (None, "none") else policy
         mode = report["params"].get("control_mode", "position")  # runs before the flag scored as position
+        mode = None if mode == "read" else mode  # each row holds the mode read from its frames
         calibrated, cal_intervals, report["calibration_skipped"] = calibrate_rows(rows, policy, mode)
         report["summary"] = summarise(rows, calibrated, cal_intervals)
         png = (args.out or args.from_json).with_suffix(".png")
@@ -321,6 +328,7 @@ def main() -> None:
         return
 
     policy = None if args.policy == "none" else args.policy
+    mode = None if args.control_mode == "read" else args.control_mode  # None: calibra reads it from the frames
     saved = _saved_rates(args) if args.measured_from else None
     tasks = args.tasks or (TASKS[:1] if args.quick else TASKS)
     demos_n, seeds, rollouts = (12, 1, 5) if args.quick else (args.demos, args.seeds, args.rollouts)
@@ -347,12 +355,12 @@ def main() -> None:
                 took = time.perf_counter()
                 row = {"name": name, "task": task, "defect": kind, "severity": severity,
                        **measure(root, workspace, task, list(range(args.seed, args.seed + seeds)), rollouts,
-                                 hidden, epochs, policy, args.control_mode, None if saved is None else saved[name])}
+                                 hidden, epochs, policy, mode, None if saved is None else saved[name])}
                 row["seconds"] = round(time.perf_counter() - took, 1)
                 rows.append(row)
                 print(f"{name}: predicted {row['predicted']:.2f}, measured {row['measured']:.2f} "
                       f"({row['seconds']} s)", file=sys.stderr, flush=True)
-        calibrated, cal_intervals, why_not = calibrate_rows(rows, policy, args.control_mode)
+        calibrated, cal_intervals, why_not = calibrate_rows(rows, policy, mode)
         report = {"params": params(args), "machine": machine(), "packages": _packages(), "tasks": list(tasks),
                   "demos_per_condition": demos_n, "seeds": seeds, "rollouts_per_seed": rollouts,
                   "policy": f"behaviour cloning, MLP {hidden}, {epochs} epochs (scikit-learn)",
