@@ -28,14 +28,17 @@ def standardise_signatures(signatures, points: int = SIGNATURE_POINTS) -> np.nda
     return out.reshape(n, width)
 
 
-BRUTE_FORCE_MAX = 20000
+BRUTE_FORCE_MAX = 20000  # near-duplicate candidates: blocked distances up to here, a k-d tree beyond
 # Distances per block (8 MB, two blocks alive at once): the memory does not grow with the
 # episodes; 32 MB blocks set the audit's peak memory.
 BLOCK_VALUES = 1_000_000
+# The nearest-neighbour screen's float32 blocks (16 MB): at 20,000 episodes 4.5 s against 5.9 s
+# with BLOCK_VALUES, whose thin blocks read the whole matrix once per 50 rows.
+SCREEN_BLOCK_VALUES = 4_000_000
 
 
-def _block_rows(n: int) -> int:
-    return max(1, BLOCK_VALUES // max(n, 1))
+def _block_rows(n: int, values: int = BLOCK_VALUES) -> int:
+    return max(1, values // max(n, 1))
 
 
 def _squared_distances(x: np.ndarray, squared: np.ndarray, start: int, rows: int) -> np.ndarray:
@@ -125,28 +128,50 @@ def _near_duplicates(space, threshold: float) -> list[tuple[int, int, float]]:
 
 def _nearest(space, n: int) -> np.ndarray:
     """Each of the ``n`` episodes' RMS distance to its nearest other episode, in standardised
-    signature space (NaN where its signature is not finite).
+    signature space (NaN where its signature is not finite): exact at any size.
 
-    Exact (blocked distance matrices) up to BRUTE_FORCE_MAX episodes; beyond, a k-d tree on the 16
-    leading principal components gives the neighbour, whose full distance is then reported.
+    The distance matrix is screened a block of rows at a time in float32 (half the time of float64
+    products: the step is quadratic in the episodes, 9 s of a 10 M-frame audit), which keeps, for
+    each episode, every other one that could be its nearest within the rounding of that screen
+    (_screen_slack); those few distances are then taken exactly in float64. A k-d tree on principal
+    components, used here beyond 20,000 episodes before, gave the wrong neighbour for 87% of the
+    episodes of a 20,000-episode dataset (the leading 16 components of 448 hold too little of the
+    spread): its trajectory_diversity read 0.998 where the exact value is 0.833.
     """
     out = np.full(n, np.nan)
     z, index, scale = space
     if z.shape[0] < 2:
         return out
-    if z.shape[0] <= BRUTE_FORCE_MAX:
-        squared = np.einsum("ij,ij->i", z, z)
-        nearest = np.empty(z.shape[0])
-        step = _block_rows(z.shape[0])
-        for start in range(0, z.shape[0], step):
-            block = _squared_distances(z, squared, start, step)
-            block[np.arange(block.shape[0]), np.arange(start, start + block.shape[0])] = np.inf
-            nearest[start: start + step] = np.sqrt(np.maximum(block.min(axis=1), 0))
-    else:
-        from scipy.spatial import cKDTree
-
-        projected = z @ _leading_axes(z, 16).T
-        _, neighbour = cKDTree(projected).query(projected, k=2)
-        nearest = np.linalg.norm(z - z[neighbour[:, 1]], axis=1)
+    x = z.astype(np.float32)
+    squared = np.einsum("ij,ij->i", x, x)
+    slack = _screen_slack(z.shape[1]) * squared.astype(np.float64)
+    nearest = np.empty(z.shape[0])
+    step = _block_rows(z.shape[0], SCREEN_BLOCK_VALUES)
+    for start in range(0, z.shape[0], step):
+        block = _squared_distances(x, squared, start, step)
+        rows = np.arange(block.shape[0])
+        block[rows, start + rows] = np.inf
+        closest = block.argmin(axis=1)
+        # An episode j can be the nearest only if its screened distance is within both
+        # roundings of the screened minimum: d~_ij - e_ij <= d~_ik + e_ik + e_ij (k: the minimum).
+        limit = block[rows, closest] + slack[closest] + 2 * slack[start + rows]
+        with np.errstate(invalid="ignore"):
+            candidate = (block - slack[None, :]) <= limit[:, None]
+        r, c = np.nonzero(candidate)
+        r += start
+        exact = np.einsum("ij,ij->i", z[r] - z[c], z[r] - z[c])
+        best = np.full(block.shape[0], np.inf)
+        np.minimum.at(best, r - start, exact)
+        nearest[start: start + step] = np.sqrt(best)
     out[index] = nearest / scale
     return out
+
+
+def _screen_slack(width: int) -> float:
+    """A bound, per unit of |a|^2 + |b|^2, on how far a squared distance taken in float32 by the
+    expansion |a|^2 + |b|^2 - 2 a.b strays from the float64 one: the dot products' rounding over
+    ``width`` terms (Higham's gamma_n), the values' own rounding to float32 (4u), doubled for
+    the norms that scale it being float32 too."""
+    u = float(np.finfo(np.float32).eps) / 2
+    terms = (width + 10) * u
+    return 2 * terms / (1 - terms)

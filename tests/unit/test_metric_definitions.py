@@ -9,7 +9,7 @@ from calibra import metrics
 from calibra.engine import macros
 from calibra.metrics import compute_signature
 from calibra.metrics.frames import Constants, Frames, Options
-from calibra.metrics.neighbours import near_duplicate_pairs
+from calibra.metrics.neighbours import near_duplicate_pairs, pairs_and_nearest
 from calibra.metrics.segments import Batch
 from tests.conftest import delta_commands
 
@@ -119,6 +119,28 @@ def test_near_duplicates_are_found_and_only_they():
     episodes.append(episodes[3] + 1e-5)
     pairs = near_duplicate_pairs(np.stack([compute_signature(e) for e in episodes]), 0.05)
     assert [(i, j) for i, j, _ in pairs] == [(3, 12)]
+
+
+def test_the_nearest_neighbour_is_exact_where_a_float32_screen_cannot_tell():
+    # Wide, isotropic signatures (no few components hold their spread), an exact copy, and an
+    # episode whose two nearest differ by less than float32 resolves: the distances are the exact
+    # ones (scipy's cdist in float64), each to the truly nearest.
+    from scipy.spatial.distance import cdist
+
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(300, 448))
+    x[7] = x[3]
+    x[20] = x[10] + 1e-3 * rng.normal(size=448)
+    x[21] = x[10] + (1e-3 + 1e-9) * (x[20] - x[10]) / 1e-3  # farther from 10 by a hair: 1e-9 relative
+    _, nearest = pairs_and_nearest(x, 0.05)
+    from calibra.metrics.neighbours import standardise_signatures
+
+    z = standardise_signatures(x)
+    d = cdist(z, z)
+    np.fill_diagonal(d, np.inf)
+    expected = d.min(axis=1) / np.sqrt(z.shape[1])
+    assert nearest[3] == nearest[7] == 0.0
+    np.testing.assert_allclose(nearest, expected, rtol=1e-12, atol=1e-15)
 
 
 def test_a_chunk_of_episodes_equals_one_episode_at_a_time():
