@@ -78,7 +78,8 @@ def main() -> None:
     t = time.perf_counter()
     x = signatures(args.episodes, args.frames, args.dim, args.seed)
     simulate_s = time.perf_counter() - t
-    z, _, scale = neighbours._rms_space(x, neighbours.SIGNATURE_POINTS)
+    z = neighbours.standardise_signatures(x)  # every simulated signature is finite
+    scale = np.sqrt(z.shape[1])
     results = {}
     t = time.perf_counter()
     pairs, nearest = neighbours.pairs_and_nearest(x, NEAR_DUPLICATE_RMS)

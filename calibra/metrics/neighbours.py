@@ -8,37 +8,47 @@ from calibra.lazy import np
 SIGNATURE_POINTS = 32  # instants per episode in action_signature
 
 
-def standardise_signatures(signatures, points: int = SIGNATURE_POINTS) -> np.ndarray:
-    """Signatures (N, points * D) with each action dimension centred and scaled by its standard
-    deviation over all episodes and instants. Per dimension, not per element: an element where
-    every episode agrees (a gripper at rest at t=0) would otherwise blow noise up to a difference."""
+def _as_signatures(signatures) -> np.ndarray:
     z = np.asarray(signatures)
-    if z.dtype != np.float32:
-        z = z.astype(np.float64, copy=False)
+    return z if z.dtype == np.float32 else z.astype(np.float64, copy=False)
+
+
+def _dimension_moments(z: np.ndarray, points: int):
+    """Each action dimension's mean and standard deviation over every finite signature's
+    instants; None where no signature is finite."""
     n, width = z.shape
     cube = z.reshape(n, points, width // points) if width else z.reshape(n, 0, 0)
     finite = np.all(np.isfinite(z), axis=1)
     if finite.sum() == 0:
-        return z.astype(np.float64, copy=False)
+        return None
     usable = cube if finite.all() else cube[finite]  # no copy in the usual case
-    mean = usable.mean(axis=(0, 1), dtype=np.float64)
-    std = usable.std(axis=(0, 1), dtype=np.float64)
-    out = cube - mean  # float64, float32 signatures too: the one copy standardising makes
+    return usable.mean(axis=(0, 1), dtype=np.float64), usable.std(axis=(0, 1), dtype=np.float64)
+
+
+def _standardised(z: np.ndarray, moments, points: int) -> np.ndarray:
+    """Rows of ``z`` centred and scaled per dimension, float64 (float32 signatures too)."""
+    n, width = z.shape
+    cube = z.reshape(n, points, width // points) if width else z.reshape(n, 0, 0)
+    mean, std = moments
+    out = cube - mean
     out /= np.where(std > 0, std, 1.0)
     return out.reshape(n, width)
 
 
-# Distances per block of the screen (float32, 16 MB; a few such temporaries alive at once): the
-# memory does not grow with the episodes. At 20,000 episodes 4.5 s, against 5.9 s with blocks a
-# quarter the size, whose thin blocks read the whole matrix once per 50 rows.
-BLOCK_VALUES = 4_000_000
+def standardise_signatures(signatures, points: int = SIGNATURE_POINTS) -> np.ndarray:
+    """Signatures (N, points * D) with each action dimension centred and scaled by its standard
+    deviation over all episodes and instants. Per dimension, not per element: an element where
+    every episode agrees (a gripper at rest at t=0) would otherwise blow noise up to a difference."""
+    z = _as_signatures(signatures)
+    moments = _dimension_moments(z, points)
+    return z.astype(np.float64, copy=False) if moments is None else _standardised(z, moments, points)
 
 
-def _rms_space(signatures, points):
-    z = standardise_signatures(signatures, points)
-    keep = np.flatnonzero(np.all(np.isfinite(z), axis=1))
-    kept = z if keep.size == z.shape[0] else z[keep]  # no copy in the usual case
-    return kept, keep, np.sqrt(max(z.shape[1], 1))  # RMS distance = Euclidean / sqrt(columns)
+# Distances per block of the screen (float32, 8 MB; a few such temporaries alive at once): the
+# memory does not grow with the episodes. At 20,000 episodes 4.9 s, against 5.9 s with blocks
+# half the size, whose thin blocks read the whole matrix once per 50 rows.
+BLOCK_VALUES = 2_000_000
+ROWS_PER_COPY = 4096  # signatures standardised at a time into the float32 screen (14 MB of float64)
 
 
 def near_duplicate_pairs(signatures: np.ndarray, threshold: float,
@@ -56,23 +66,34 @@ def pairs_and_nearest(signatures: np.ndarray, threshold: float, points: int = SI
     One screen of the distance matrix, a block of rows at a time in float32 (half the time of
     float64 products: the step is quadratic in the episodes), keeps every pair that could be a
     near-duplicate and, for each episode, every other one that could be its nearest, within the
-    rounding of that screen (_screen_slack); those few distances are then taken exactly in float64.
-    (A k-d tree on 16 principal components, used beyond 20,000 episodes before, gave the wrong
-    neighbour for most episodes of a 20,000-episode set: 16 components of 448 hold too little of
-    the spread.)
+    rounding of that screen (_screen_slack); those few distances are then taken exactly, on the
+    float64 standardised rows, made again for just those rows (a float64 copy of every signature
+    held 72 MB at 20,000 episodes). (A k-d tree on 16 principal components, used beyond 20,000
+    episodes before, gave the wrong neighbour for most episodes of a 20,000-episode set: 16
+    components of 448 hold too little of the spread.)
     """
-    z, index, scale = _rms_space(signatures, points)
-    nearest = np.full(np.shape(signatures)[0], np.nan)
-    if z.shape[0] < 2:
+    signatures = _as_signatures(signatures)
+    nearest = np.full(signatures.shape[0], np.nan)
+    index = np.flatnonzero(np.all(np.isfinite(signatures), axis=1))
+    if index.size < 2:
         return [], nearest
-    x = z.astype(np.float32)
+    kept = signatures if index.size == signatures.shape[0] else signatures[index]  # no copy in the usual case
+    moments = _dimension_moments(kept, points)
+    scale = np.sqrt(max(kept.shape[1], 1))  # RMS distance = Euclidean / sqrt(columns)
+
+    def exact(rows: np.ndarray) -> np.ndarray:
+        return _standardised(kept[rows], moments, points)
+
+    x = np.empty(kept.shape, dtype=np.float32)
+    for start in range(0, kept.shape[0], ROWS_PER_COPY):
+        x[start: start + ROWS_PER_COPY] = exact(np.arange(start, min(start + ROWS_PER_COPY, kept.shape[0])))
     squared = np.einsum("ij,ij->i", x, x)
-    slack = (_screen_slack(z.shape[1]) * squared.astype(np.float64)).astype(np.float32)
+    slack = (_screen_slack(kept.shape[1]) * squared.astype(np.float64)).astype(np.float32)
     radius = np.float32((threshold * scale) ** 2)
     pairs: list[tuple[int, int, float]] = []
-    found = np.empty(z.shape[0])
-    step = max(1, BLOCK_VALUES // z.shape[0])
-    for start in range(0, z.shape[0], step):
+    found = np.empty(kept.shape[0])
+    step = max(1, BLOCK_VALUES // kept.shape[0])
+    for start in range(0, kept.shape[0], step):
         block = squared[start: start + step, None] + squared[None, :]
         block -= 2 * x[start: start + step] @ x.T
         rows = np.arange(block.shape[0])
@@ -89,15 +110,19 @@ def pairs_and_nearest(signatures: np.ndarray, threshold: float, points: int = SI
         r, c = np.nonzero(block <= np.maximum(pair_limit, near_limit)[:, None])
         value = block[r, c]
         duplicate = (value <= pair_limit[r]) & (c > r + start)
-        for i, j in zip((r[duplicate] + start).tolist(), c[duplicate].tolist(), strict=True):
-            d = float(np.linalg.norm(z[i] - z[j]) / scale)
-            if d < threshold:
-                pairs.append((int(index[i]), int(index[j]), d))
+        if duplicate.any():
+            i_rows, j_rows = r[duplicate] + start, c[duplicate]
+            ids = np.unique(np.r_[i_rows, j_rows])
+            z = dict(zip(ids.tolist(), exact(ids), strict=True))
+            for i, j in zip(i_rows.tolist(), j_rows.tolist(), strict=True):
+                d = float(np.linalg.norm(z[i] - z[j]) / scale)
+                if d < threshold:
+                    pairs.append((int(index[i]), int(index[j]), d))
         near = value <= near_limit[r]
         r, c = r[near], c[near]
-        exact = np.einsum("ij,ij->i", z[r + start] - z[c], z[r + start] - z[c])
+        difference = exact(r + start) - exact(c)
         best = np.full(block.shape[0], np.inf)
-        np.minimum.at(best, r, exact)
+        np.minimum.at(best, r, np.einsum("ij,ij->i", difference, difference))
         found[start: start + step] = np.sqrt(best)
     nearest[index] = found / scale
     return pairs, nearest
