@@ -121,6 +121,28 @@ def _python_frame(ids: list[int], columns: dict[str, list], metrics: list[Macro]
     return pl.from_arrow(pa.table(arrays))
 
 
+class _Spill:
+    """The per-chunk vector results (signatures, per-dimension moments), written to an unnamed
+    scratch file in the workspace as they come and mapped back when the table is built: held in
+    memory they grew the frames pass's peak with the episodes (the 448-value signature 35 MB,
+    the moments 22 MB at 20,000 episodes)."""
+
+    def __init__(self, folder: Path | None):
+        import tempfile
+
+        self.file = tempfile.TemporaryFile(dir=folder)  # unlinked at once: nothing to clean up
+
+    def keep(self, column: kernels.Column) -> kernels.Column:
+        if column.values.ndim != 2 or not column.values.size:
+            return column
+        values = np.ascontiguousarray(column.values)
+        offset = self.file.seek(0, os.SEEK_END)
+        self.file.write(values.tobytes())
+        self.file.flush()
+        mapped = np.memmap(self.file, dtype=values.dtype, mode="r", offset=offset, shape=values.shape)
+        return kernels.Column(mapped, column.valid, column.strict)
+
+
 class PythonPass:
     """The per-chunk metrics over some episodes (Python metrics, and SQL macros over the
     step_intervals clock): one read of the frames, chunk by chunk."""
@@ -189,11 +211,13 @@ class PythonPass:
         self.extra = ("camera_timestamps",) if "camera_timestamps" in needs else ()
         clocks: list[kernels.Chunk] = []  # chunks whose SQL macros are still to run
 
+        spill = _Spill(self.folder)
+
         def collect(future_and_chunk):
             future, chunk = future_and_chunk
             ids.extend(chunk.ids.tolist())
             for name, column in future.result().items():
-                columns.setdefault(name, []).append(column)
+                columns.setdefault(name, []).append(spill.keep(column))
 
         def run_clocks():
             # The SQL macros over the clock, a few chunks to a query, on this thread: DuckDB's
