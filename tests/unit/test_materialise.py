@@ -281,3 +281,32 @@ def test_the_signature_is_stored_as_float32_and_equals_the_float64_definition(tm
     assert set(table["kind"].to_list()) == {"FLOAT[]"}
     for ep, row in zip(eps, table["action_signature"].to_list(), strict=True):
         assert np.allclose(row, compute_signature(ep.action), rtol=1e-6)
+
+
+def test_vector_results_wait_on_disk_and_leave_nothing_behind(make_dataset, monkeypatch):
+    # The frames pass writes each chunk's vector results (signature, moments) to an unnamed file
+    # in the workspace and maps them back: the features equal the one-episode definition, and the
+    # workspace holds no scratch file afterwards.
+    from calibra.engine import kernels, materialise
+    from calibra.metrics import compute_signature
+
+    monkeypatch.setattr(kernels, "CHUNK_FRAMES", 160)  # several chunks, so several spilled parts
+    kept = []
+    original = materialise._Spill.keep
+
+    def keep(self, column):
+        out = original(self, column)
+        kept.append(isinstance(out.values, np.memmap))
+        return out
+
+    monkeypatch.setattr(materialise._Spill, "keep", keep)
+    root = make_dataset()
+    cat = open_catalog(str(root))
+    signatures = dict(cat.con.sql("SELECT episode_index, action_signature FROM episode_features").fetchall())
+    folder = cat.folder
+    cat.close()
+    assert any(kept)
+    for ep, path in enumerate(sorted(root.glob("data/*/*.parquet"))):
+        action = np.array(pq.read_table(path)["action"].to_pylist())
+        np.testing.assert_allclose(signatures[ep], compute_signature(action), rtol=1e-6, atol=1e-6)
+    assert sorted(p.name for p in folder.iterdir() if p.name.startswith("tmp")) == []
