@@ -17,7 +17,7 @@ from calibra import sqlfiles
 from calibra.confidence import CONFIDENCE
 from calibra.engine import kernels
 from calibra.engine import workspace as ws
-from calibra.engine.macros import Macro
+from calibra.engine.macros import Macro, _Sources, calibra_sources
 from calibra.lazy import pa, pq
 from calibra.metrics.frames import DEFAULT_JERK_SIGMA
 from calibra.resources import data_dir
@@ -85,14 +85,25 @@ def registry_context(folder: Path) -> dict:
     }
 
 
+# The code that derives the catalog's own results from the frames and the metrics (the pairs
+# step, the control mode read into dataset.json): an edit to it, or to a calibra module it uses,
+# makes what the last build stored stale, as a metric's edit makes its column stale.
+DERIVED_BY = ("pairs.py", "control_mode.py")
+
+
 def signature(macros: dict[str, Macro]) -> str:
-    """Changes whenever a view template or a metric's definition changes: the database must be
-    rebuilt (and the materialiser then recomputes what the change touched)."""
+    """Changes whenever a view template, a metric's definition or the code deriving the catalog's
+    own results changes: the database must be rebuilt (and the materialiser then recomputes what
+    the change touched)."""
     h = hashlib.sha256()
     for path in sorted(data_dir("sql").rglob("*.sql")):
         h.update(path.read_bytes())
     for m in macros.values():
         h.update(f"{m.name}:{m.key}".encode())
+    sources = _Sources()  # the two share most of their modules: each read and parsed once (3.5 ms)
+    derived = {p: None for name in DERIVED_BY for p in calibra_sources(Path(__file__).with_name(name), sources=sources)}
+    for path in derived:
+        h.update(sources.text(path).encode())
     return h.hexdigest()[:16]
 
 

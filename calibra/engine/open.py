@@ -34,7 +34,6 @@ def _up_to_date(folder: Path, info: dict, registry: dict) -> bool:
     # A file changed since the build (overwritten by a user's COPY, say) makes the catalog rebuild:
     # the materialiser then recomputes whatever it cannot read.
     return (info.get("catalog_signature") == catalog.signature(registry)
-            and "control_mode_read" in info  # a build before the control mode was read from the data
             and all((folder / name).exists() for name in BUILT_FILES[:4])
             and ws.stamps_match(folder, info.get("catalog_stamps"))
             and info.get("history_views", False) == (catalog.history_runs(folder) is not None)

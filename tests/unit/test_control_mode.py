@@ -66,7 +66,10 @@ def test_a_catalog_built_before_the_reading_is_rebuilt_with_it(make_dataset):
     with calibra.open(root) as ds:
         path = ds._cat.folder / ws.DATASET_JSON
     info = json.loads(path.read_text())
+    # As a build of the code before the reading left it: no reading, and another catalog signature
+    # (the signature covers control_mode.py and the modules it uses).
     del info["control_mode_read"]
+    info["catalog_signature"] = "built-before"
     path.write_text(json.dumps(info))
     with calibra.open(root) as ds:
         assert ds.info["control_mode_read"]["mode"] == "position"
@@ -87,3 +90,20 @@ def test_prune_reads_quality_by_the_mode_it_is_given(tmp_path):
     result = runner.invoke(app, ["prune", str(root), "--keep", "0.5", "--control-mode", "position", "--json"])
     assert result.exit_code == 0, result.output
     assert len(json.loads(result.output)["keep_episode_ids"]) == 4
+
+
+def test_an_edit_to_the_reading_code_rebuilds_the_catalog(monkeypatch):
+    # The reading is stored with the catalog: the catalog's signature covers the code that makes
+    # it (control_mode.py and the calibra modules it uses), as a column's key covers its metric.
+    from calibra.engine import catalog, macros
+
+    registry = macros.scan()
+    before = catalog.signature(registry)
+    original = macros._Sources.text
+
+    def edited(self, path):
+        text = original(self, path)
+        return text + "\n# edited\n" if path.name == "control_mode.py" else text
+
+    monkeypatch.setattr(macros._Sources, "text", edited)
+    assert catalog.signature(registry) != before
