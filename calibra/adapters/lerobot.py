@@ -104,27 +104,68 @@ def _is_image_column(field: pa.Field) -> bool:
     return pa.types.is_struct(t) and any(t.field(i).name == "bytes" for i in range(t.num_fields))
 
 
-def read_schemas(files: list[Path]) -> list[tuple[pa.Schema | None, str | None]]:
-    """Each file's schema, or the error reading it (a map step: the engine may run it on shards)."""
+# The columns whose footer statistics can stand for reading them (lerobot_episode_frames.sql).
+COUNTED = ("episode_index", "timestamp", "frame_index", "index", "next.success")
+
+
+def read_schemas(files: list[Path]) -> list[tuple[pa.Schema | None, str | None, dict | None]]:
+    """Each file's schema, or the error reading it, and what its footer's statistics say of the
+    COUNTED columns (``footer_counts``); a map step: the engine may run it on shards."""
 
     distinct: list[pa.Schema] = []
 
     def read(p: Path):
         try:
+            metadata = pq.read_metadata(p)
             # Without the key-value metadata (LeRobot's copy of info.json in every file): nothing
             # here reads it, and 20,000 copies of it held 250 MB.
-            schema = pq.read_schema(p).remove_metadata()
+            schema = metadata.schema.to_arrow_schema().remove_metadata()
         except Exception as exc:  # pyarrow raises several kinds for a damaged file
-            return None, str(exc)
+            return None, str(exc), None
+        counts = footer_counts(metadata)
         # One object per distinct schema: a dataset's files nearly always share one, and 20,000
         # copies of it took the footers from 95 to 182 MB (measured at 20,000 files).
         for known in distinct[-8:]:  # the last few: files of a schema come together
             if known.equals(schema):
-                return known, None
+                return known, None, counts
         distinct.append(schema)
-        return schema, None
+        return schema, None, counts
 
     return [read(p) for p in files]  # one after another: threads were slower (measured 5x)
+
+
+def footer_counts(metadata) -> dict | None:
+    """The rows and each COUNTED column's (min, max) over the file, from the row groups'
+    statistics, where the file holds one episode and the statistics cover every value present;
+    None where they do not say (the frames are then read, lerobot_episode_frames.sql)."""
+    names = {metadata.schema.column(i).path: i for i in range(metadata.num_columns)}
+    out: dict = {"rows": metadata.num_rows}
+    for name in COUNTED:
+        if name not in names:
+            continue
+        low = high = None
+        for g in range(metadata.num_row_groups):
+            stats = metadata.row_group(g).column(names[name]).statistics
+            if stats is None:
+                return None
+            if stats.num_values == 0:  # only NULLs here: nothing to bound
+                continue
+            if not stats.has_min_max:
+                return None
+            low = stats.min if low is None else min(low, stats.min)
+            high = stats.max if high is None else max(high, stats.max)
+        out[name] = (low, high)
+    episode = out.get("episode_index")
+    if metadata.num_rows == 0 or episode is None or episode[0] is None or episode[0] != episode[1]:
+        return None  # several episodes, or none: read the rows
+    if _nulls(metadata, names["episode_index"]):
+        return None  # frames without an episode: the query groups them apart
+    return out
+
+
+def _nulls(metadata, column: int) -> bool:
+    return any(metadata.row_group(g).column(column).statistics.null_count
+               for g in range(metadata.num_row_groups))
 
 
 def _mapped(mapper, function, items: list) -> list:
@@ -134,13 +175,15 @@ def _mapped(mapper, function, items: list) -> list:
     return [r for part in mapper.map(function, mapper.file_shards(items)) for r in part]
 
 
-def _read_footers(root: Path, mapper=None) -> tuple[dict[Path, pa.Schema], dict[Path, str]]:
-    """Every file under data/: the schema of each readable Parquet file, the error of the rest."""
+def _read_footers(root: Path, mapper=None) -> tuple[dict[Path, pa.Schema], dict[Path, str], dict[Path, dict]]:
+    """Every file under data/: the schema of each readable Parquet file, the error of the rest,
+    and what the footers' statistics say of the files that hold one episode each."""
     files = sorted(p for p in (root / layout.DATA_DIR).rglob("*") if p.is_file() and not p.name.startswith("."))
     results = _mapped(mapper, read_schemas, files)
-    schemas = {p: s for p, (s, _) in zip(files, results, strict=True) if s is not None}
-    errors = {p: e for p, (_, e) in zip(files, results, strict=True) if e is not None}
-    return schemas, errors
+    schemas = {p: s for p, (s, _, _) in zip(files, results, strict=True) if s is not None}
+    errors = {p: e for p, (_, e, _) in zip(files, results, strict=True) if e is not None}
+    counts = {p: c for p, (_, _, c) in zip(files, results, strict=True) if c is not None}
+    return schemas, errors, counts
 
 
 def _classify_files(root: Path, schemas: dict, errors: dict, action_key: str, findings: list[Finding]):
@@ -255,9 +298,25 @@ def frames_query(sql: str, files: list[Path]) -> list[tuple]:
     return con.execute(sql, {"files": [str(f) for f in files]}).fetchall()
 
 
+def _footer_row(path: Path, counts: dict, fps: float, has_ts: bool, has_index: bool, has_success: bool,
+                widths: tuple) -> tuple | None:
+    """lerobot_episode_frames.sql's row for a one-episode file, from its footer's statistics; None
+    where they lack a column the row needs."""
+    needed = ["timestamp" if has_ts else "frame_index"] + ["index"] * has_index + ["next.success"] * has_success
+    if any(counts.get(c, (None, None))[0] is None for c in needed):
+        return None
+    t0, t1 = counts["timestamp"] if has_ts else (v / fps for v in counts["frame_index"])
+    index = counts["index"] if has_index else (None, None)
+    return (int(counts["episode_index"][0]), str(path), counts["rows"], float(t0), float(t1), *widths,
+            *index, bool(counts["next.success"][1]) if has_success else None)
+
+
 def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action_key: str,
-                    state_key: str | None, union_by_name: bool, mapper=None):
-    """One row per (episode, file): frame counts, time span and vector widths, read from the data."""
+                    state_key: str | None, union_by_name: bool, mapper=None, counts: dict | None = None):
+    """One row per (episode, file): frame counts, time span and vector widths. A file of one
+    episode whose footer's statistics give its rows, times and index (as pyarrow and LeRobot
+    write them) is not read: that query opened every file again, 0.4 s of a 6 s audit of 2,000
+    files. The others are read."""
 
     def width(agg: str, key: str | None) -> str:
         if key is None:
@@ -266,23 +325,37 @@ def _episode_frames(files: list[Path], schemas, fps: float, has_ts: bool, action
         # A fixed_size_list's width is in the schema: reading the vectors to measure it is waste.
         return str(fixed) if fixed is not None else f"{agg}(len({sqlfiles.ident(key)}))"
 
+    schemas = list(schemas)
+    has_index = all("index" in s.names for s in schemas)
+    has_success = all("next.success" in s.names and pa.types.is_boolean(s.field("next.success").type)
+                      for s in schemas)
+    fixed = [None if key is None else _fixed_width(schemas, key) for key in (action_key, state_key)]
+    known = {}
+    if all(w is not None or key is None for w, key in zip(fixed, (action_key, state_key), strict=True)):
+        widths = tuple(w for w in fixed for _ in range(2))  # (action min, max, state min, max)
+        for path in files:
+            row = _footer_row(path, (counts or {}).get(path) or {}, fps, has_ts, has_index, has_success, widths)
+            if row is not None:
+                known[path] = row
+    unread = [p for p in files if p not in known]
     sql = sqlfiles.render(
         "adapters/lerobot_episode_frames",
         timestamp="timestamp" if has_ts else f"frame_index / {float(fps)}",
-        width=width, action=action_key, state=state_key,
-        has_index=all("index" in s.names for s in schemas),
-        has_success=all("next.success" in s.names and pa.types.is_boolean(s.field("next.success").type)
-                        for s in schemas),
+        width=width, action=action_key, state=state_key, has_index=has_index, has_success=has_success,
         union_by_name="true" if union_by_name else "false",
     )
     # One row per (episode, file): rows of shards of files (the mapper's, else groups of
     # FILES_PER_QUERY) are the rows of all files, re-sorted (the query orders one shard's rows).
     query = functools.partial(frames_query, sql)
-    if mapper is not None:
-        rows = _mapped(mapper, query, files)
+    if not unread:
+        rows = []
+    elif mapper is not None:
+        rows = _mapped(mapper, query, unread)
     else:
-        rows = [r for i in range(0, len(files), FILES_PER_QUERY) for r in query(files[i: i + FILES_PER_QUERY])]
-    return sorted(rows, key=lambda r: (r[0], r[1])) if mapper or len(files) > FILES_PER_QUERY else rows
+        rows = [r for i in range(0, len(unread), FILES_PER_QUERY) for r in query(unread[i: i + FILES_PER_QUERY])]
+    if known:
+        rows += known.values()
+    return sorted(rows, key=lambda r: (r[0], r[1])) if mapper or known or len(unread) > FILES_PER_QUERY else rows
 
 
 def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str | None = None,
@@ -306,7 +379,7 @@ def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str
     features = _features(info)
 
     declared_keys = {f.name for f in features}
-    all_schemas, errors = _read_footers(root, mapper)
+    all_schemas, errors, counts = _read_footers(root, mapper)
     framed = [s for s in all_schemas.values() if "episode_index" in s.names]
     if not framed:
         raise BadInput(root / layout.DATA_DIR, "holds no readable Parquet file with an episode_index column")
@@ -344,7 +417,7 @@ def land(root: Path, source: str, steps_dir: Path | None = None, action_key: str
     union_by_name = len({s.to_string(show_schema_metadata=False) for s in distinct}) > 1
 
     try:
-        rows = _episode_frames(files, schemas.values(), fps, has_ts, action, state, union_by_name, mapper)
+        rows = _episode_frames(files, schemas.values(), fps, has_ts, action, state, union_by_name, mapper, counts)
     except duckdb.Error as exc:
         raise BadInput(root / layout.DATA_DIR, f"data files cannot be read together ({exc})") from None
 

@@ -37,11 +37,7 @@ def episode_readings(chunk: kernels.Chunk, options: Options) -> list[float]:
     frames, _ = kernels.frames_for(chunk, ("action", "state"), options, Constants(), {})
     if frames is None:
         return []
-    response = frames.response
-    paired = response.state_dim >= 0
-    count = paired.sum(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return ((response.velocity & paired).sum(axis=1) / np.where(count > 0, count, np.nan)).tolist()
+    return frames.response.velocity_share().tolist()
 
 
 def read(con, folder: Path, info: dict, episodes: list[int], options: Options) -> dict | None:

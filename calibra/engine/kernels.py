@@ -309,11 +309,12 @@ def moments(chunk: Chunk, cache: dict | None = None) -> dict[str, Column]:
         x = full[role] if role in full else x.astype(np.float64)
         finite = np.isfinite(x)
         every = bool(finite.all())  # the usual case: no masking needed
-        count = sg.total(finite.astype(np.float64), chunk.seg, n)
+        count = (np.repeat(sg.counts(chunk.seg, n).astype(np.float64)[:, None], x.shape[1], axis=1) if every
+                 else sg.total(finite.astype(np.float64), chunk.seg, n))
         zeroed = x if every else np.where(finite, x, 0.0)
         with np.errstate(invalid="ignore", divide="ignore"):
             mean = sg.total(zeroed, chunk.seg, n) / count
-            deviation = (zeroed - mean[chunk.seg]) ** 2
+            deviation = (zeroed - sg.per_row(mean, chunk.seg)) ** 2
             m2 = sg.total(deviation if every else np.where(finite, deviation, 0.0), chunk.seg, n)
         low = sg.reduce(np.fmin, x if every else np.where(finite, x, np.inf), chunk.seg, n)
         high = sg.reduce(np.fmax, x if every else np.where(finite, x, -np.inf), chunk.seg, n)

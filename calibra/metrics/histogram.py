@@ -18,12 +18,22 @@ def entropy_batch(b: Batch, low, high, bins: int = BINS) -> np.ndarray:
     dims = x.shape[1]
     low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
     span = np.where(high > low, high - low, 1.0)
+    # In place, one frame-sized array at a time: this is a few passes over every value.
     with np.errstate(invalid="ignore"):
-        index = np.floor((x - low) / span * bins)
-        inside = np.isfinite(x) & (x >= low) & (x <= high)
-    index = np.clip(np.nan_to_num(index), 0, bins - 1).astype(np.int64)  # the top edge joins the last bin
-    key = (seg[:, None] * dims + np.arange(dims)) * bins + index
-    hist = np.bincount(key[inside], minlength=n * dims * bins).reshape(n, dims, bins).astype(np.float64)
+        scaled = x - low
+        scaled /= span
+        scaled *= bins
+        np.floor(scaled, out=scaled)
+        inside = x >= low
+        inside &= x <= high
+    if not (np.isfinite(low).all() and np.isfinite(high).all()):
+        inside &= np.isfinite(x)  # finite bounds already leave out NaN and the infinities
+    np.nan_to_num(scaled, copy=False)
+    key = np.clip(scaled, 0, bins - 1, out=scaled).astype(np.int64)  # the top edge joins the last bin
+    key += (seg * (dims * bins))[:, None]
+    key += np.arange(dims) * bins  # the bin's place in (episode, dimension, bin)
+    kept = key.reshape(-1) if inside.all() else np.compress(inside.reshape(-1), key)
+    hist = np.bincount(kept, minlength=n * dims * bins).reshape(n, dims, bins).astype(np.float64)
     totals = hist.sum(axis=2, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
         p = hist / totals

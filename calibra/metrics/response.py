@@ -43,6 +43,14 @@ class Response:
     command: np.ndarray  # (steps, Da) the action at each step's end frame (a velocity command's value)
     state_step: np.ndarray  # (steps, Ds) s[t + 1] - s[t], per period where the step spans dropped frames
 
+    def velocity_share(self) -> np.ndarray:
+        """(n,) the share of each episode's paired action dimensions whose state moves by the
+        action's value (a velocity command); NaN where no dimension pairs."""
+        paired = self.state_dim >= 0
+        count = paired.sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return (self.velocity & paired).sum(axis=1) / np.where(count > 0, count, np.nan)
+
 
 def fast_length(n: int) -> int:
     """The smallest 2^a 3^b 5^c >= n: an FFT length pocketfft computes fast."""
@@ -62,10 +70,11 @@ def fast_length(n: int) -> int:
 
 def _zscore(x: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
     """Each episode's columns centred and scaled to unit variance; a constant column is 0."""
-    centred = x - sg.mean(x, seg, n)[seg]
+    centred = x - sg.per_row(sg.mean(x, seg, n), seg)
     std = np.sqrt(sg.mean(centred**2, seg, n))
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.nan_to_num(centred / np.where(std > 0, std, np.inf)[seg])  # NaN rows: their episode is dropped
+        # NaN rows: their episode is dropped
+        return np.nan_to_num(centred / sg.per_row(np.where(std > 0, std, np.inf), seg))
 
 
 def elapsed_periods(t: np.ndarray, seg: np.ndarray, n: int, fps: float) -> np.ndarray:
@@ -124,8 +133,7 @@ def command_response(actions: Batch, states: Batch, fps: float) -> Response:
         chunk = max(1, BLOCK_BYTES // (2 * da * ds * 2 * int(n_fft) * 8))
         for first in range(0, group.size, chunk):
             _pair(group[first:first + chunk], int(n_fft), out, z_command, z_state, steps_seg, moving, varied, max_lag)
-    finite = sg.reduce(np.minimum, (np.all(np.isfinite(action), axis=1)
-                                    & np.all(np.isfinite(state), axis=1)).astype(float), seg, n, 1.0) > 0
+    finite = sg.all_finite(action, seg, n) & sg.all_finite(state, seg, n)
     out.lag[(rows < MIN_FRAMES) | ~finite] = np.nan
     out.r[~finite] = 0.0
     out.state_dim[~finite] = -1

@@ -64,6 +64,12 @@ def row_norm(x: np.ndarray) -> np.ndarray:
     return np.sqrt(np.einsum("ij,ij->i", x, x))
 
 
+def per_row(values: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Each row's episode value: ``values[seg]`` along the first axis (np.take: four times faster
+    than a fancy index on 2-D)."""
+    return np.take(values, seg, axis=0)
+
+
 def counts(seg: np.ndarray, n: int) -> np.ndarray:
     return np.bincount(seg, minlength=n)
 
@@ -71,11 +77,17 @@ def counts(seg: np.ndarray, n: int) -> np.ndarray:
 def reduce(ufunc, values: np.ndarray, seg: np.ndarray, n: int, empty=float("nan")) -> np.ndarray:
     """ufunc.reduce of each episode's rows (axis 0); ``empty`` for an episode without rows."""
     shape = (n,) + values.shape[1:]
-    out = np.full(shape, empty, dtype=np.float64)
     if values.shape[0] == 0:
-        return out
+        return np.full(shape, empty, dtype=np.float64)
     starts = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
-    out[seg[starts]] = ufunc.reduceat(values, starts, axis=0)
+    if (ufunc is np.fmax or ufunc is np.fmin) and values.dtype.kind == "f" and not np.isnan(values).any():
+        # Without NaN these are the same extremes, and twice as fast along rows.
+        ufunc = np.maximum if ufunc is np.fmax else np.minimum
+    reduced = ufunc.reduceat(values, starts, axis=0)
+    if starts.size == n:  # every episode has rows (the usual case): no copy into a filled array
+        return reduced.astype(np.float64, copy=False)
+    out = np.full(shape, empty, dtype=np.float64)
+    out[seg[starts]] = reduced
     return out
 
 
@@ -88,6 +100,16 @@ def mean(values, seg, n):
     c = c.reshape((n,) + (1,) * (np.ndim(values) - 1))
     with np.errstate(invalid="ignore", divide="ignore"):
         return total(values, seg, n) / c
+
+
+def all_finite(x: np.ndarray, seg: np.ndarray, n: int) -> np.ndarray:
+    """(n,) whether every value of each episode's rows is finite (True for an episode without rows).
+    Counted per dimension: reducing every frame along its few dimensions first was twice as slow."""
+    finite = np.isfinite(x)
+    if finite.all():
+        return np.ones(n, dtype=bool)
+    finite = finite[:, None] if finite.ndim == 1 else finite
+    return (total(finite, seg, n) == counts(seg, n)[:, None]).all(axis=1)
 
 
 def quantile(values: np.ndarray, seg: np.ndarray, n: int, q: float) -> np.ndarray:
@@ -108,8 +130,10 @@ def quantile(values: np.ndarray, seg: np.ndarray, n: int, q: float) -> np.ndarra
         return out[:, 0] if one_d else out
     if n * longest <= 4 * v.shape[0]:
         starts = np.r_[0, np.cumsum(c)[:-1]]
-        block = np.full((n, longest, v.shape[1]), np.inf)
-        block[seg, np.arange(v.shape[0]) - starts[seg]] = np.where(np.isfinite(v), v, np.inf)
+        # Rows placed by one flat index: half the time of a two-index scatter into the 3-D block.
+        block = np.full((n * longest, v.shape[1]), np.inf)
+        block[seg * longest + np.arange(v.shape[0]) - per_row(starts, seg)] = np.where(np.isfinite(v), v, np.inf)
+        block = block.reshape(n, longest, v.shape[1])
         block.sort(axis=1)
         finite = total(np.isfinite(v).astype(np.int64), seg, n).astype(np.int64)  # (n, D)
         pos = np.maximum(finite - 1, 0) * q

@@ -42,7 +42,7 @@ def signature_batch(f: Frames, points: int = POINTS) -> np.ndarray:
         return np.full((n, points * x.shape[1]), np.nan)
     first, second = np.clip(first, 0, x.shape[0] - 1), np.clip(second, 0, x.shape[0] - 1)
     out = (x[first] * (1 - frac) + x[second] * frac).reshape(n, -1)
-    finite = sg.reduce(np.minimum, np.all(np.isfinite(x), axis=1).astype(float), seg, n, 1.0) > 0
+    finite = sg.all_finite(x, seg, n)
     out[(c < 2) | ~finite] = np.nan
     return out
 

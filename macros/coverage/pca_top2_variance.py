@@ -20,15 +20,19 @@ from calibra.metrics.frames import Frames
 )
 def pca_top2_variance(f: Frames) -> np.ndarray:
     x, seg, n = f.action, f.seg, f.n
-    finite_rows = np.all(np.isfinite(x), axis=1)
-    x, seg = sg.rows(x, finite_rows), seg[finite_rows]
+    if not np.isfinite(x).all():  # the usual chunk has no NaN: no rows to drop
+        finite_rows = np.all(np.isfinite(x), axis=1)
+        x, seg = sg.rows(x, finite_rows), seg[finite_rows]
     c = sg.counts(seg, n)
     mean = sg.mean(x, seg, n)
-    centred = x - mean[seg]
+    centred = x - sg.per_row(mean, seg)
     std = np.sqrt(sg.mean(centred**2, seg, n))  # population std
     live = std > 0
     with np.errstate(invalid="ignore", divide="ignore"):
-        z = np.where(live[seg], centred / std[seg], 0.0)
+        z = centred
+        z /= sg.per_row(std, seg)
+    if not live.all():
+        z[~sg.per_row(live, seg)] = 0.0  # a dimension that never moves in its episode adds nothing
     cov = sg.gram(z, seg, n)  # every episode's z^T z (its covariance times its frames)
     eigen = np.sort(np.linalg.eigvalsh(cov), axis=1)[:, ::-1]
     with np.errstate(invalid="ignore", divide="ignore"):

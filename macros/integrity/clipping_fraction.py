@@ -50,7 +50,7 @@ def clipping_fraction_batch(f: Frames, exclude_dims=()) -> np.ndarray:
         return f.nan()
     x = f.action[:, keep]
     high, low = sg.reduce(np.fmax, x, seg, n), sg.reduce(np.fmin, x, seg, n)
-    at_extreme = (x == high[seg]) | (x == low[seg])
+    at_extreme = (x == sg.per_row(high, seg)) | (x == sg.per_row(low, seg))
     # Only a dimension that is mostly between its extremes moves: one that takes two values or fewer
     # (a binary command, a dead joint) or is parked at one value sits "at a limit" without saturating.
     moves = sg.mean((~at_extreme & np.isfinite(x)).astype(float), seg, n) >= MIN_MOVING_SHARE
@@ -61,7 +61,7 @@ def clipping_fraction_batch(f: Frames, exclude_dims=()) -> np.ndarray:
         at_limit = (x == np.asarray(k.action_high)[keep]) | (x == np.asarray(k.action_low)[keep])
     else:
         at_limit = at_extreme
-    at_limit &= moves[seg]
+    at_limit &= sg.per_row(moves, seg)
     # same[i]: frame i repeats frame i-1 at a limit, in one episode. CLIP_RUN identical frames are
     # CLIP_RUN - 1 consecutive such repeats; every frame of such a window is pinned.
     first = sg.first_in_episode(seg)
@@ -70,7 +70,11 @@ def clipping_fraction_batch(f: Frames, exclude_dims=()) -> np.ndarray:
     window = CLIP_RUN - 1
     pinned = np.zeros_like(at_limit)
     if same.shape[0] >= window:
-        full = np.lib.stride_tricks.sliding_window_view(same, window, axis=0).all(axis=-1)
+        # full[i]: repeats i .. i+window-1 all hold (shifted ANDs: a strided window reduction was
+        # half the metric's time)
+        full = same[: same.shape[0] - window + 1].copy()
+        for shift in range(1, window):
+            full &= same[shift: same.shape[0] - window + 1 + shift]
         for offset in range(-1, window):  # a window starting at repeat i covers frames i-1 .. i+window-1
             lo = max(0, -offset)
             pinned[lo + offset: lo + offset + full.shape[0] - lo] |= full[lo:]

@@ -36,22 +36,27 @@ def stuck_joint_fraction(f: Frames) -> np.ndarray:
     da, sd = f.actions.steps
     ds, _ = f.states.steps
     da = np.abs(da)
-    p95 = sg.quantile(da, sd, n, 0.95)  # (n, D)
+    p95 = sg.per_row(sg.quantile(da, sd, n, 0.95), sd)  # (steps, D): each step's episode's p95
     with np.errstate(invalid="ignore"):
-        commanded = (da >= MOVING_FRACTION * p95[sd]) & (p95[sd] > 0)
+        commanded = (da >= MOVING_FRACTION * p95) & (p95 > 0)
     still = ds == 0
-    per_joint = np.zeros((n, da.shape[1]))
     first = sg.first_in_episode(sd)
     flicker = _rounding_only(f.constants.state_low, f.constants.state_high, da.shape[1])
-    for d in range(da.shape[1]):  # joints, not episodes: D is small
-        if flicker[d]:
-            continue
-        # Runs of an unchanging state, broken by any change and by every episode start.
-        run = np.cumsum(~still[:, d] | first)
-        longest = _longest_run(run, (commanded[:, d] & still[:, d]).astype(float), sd, n)
-        total = sg.total(commanded[:, d].astype(float), sd, n)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            per_joint[:, d] = np.where(total >= 3, longest / total, 0.0)
+    # Runs of an unchanging state, broken by any change and by every episode start, numbered joint
+    # after joint: then every joint's runs are counted by one bincount, not one per joint.
+    heads = ~still
+    heads |= first[:, None]
+    run = np.cumsum(heads.T, axis=1)  # (D, steps): joint by joint, each from 1
+    run += np.r_[0, np.cumsum(run[:, -1])[:-1]][:, None] if run.size else 0
+    in_run = np.bincount(run.reshape(-1), weights=(commanded & still).T.reshape(-1).astype(float))
+    # Run r of joint d lies in one episode: key d * n + episode, non-decreasing in r.
+    key = np.zeros(in_run.size, dtype=np.int64)
+    key[run.reshape(-1)] = (np.arange(da.shape[1])[:, None] * n + sd[None, :]).reshape(-1)
+    longest = sg.reduce(np.maximum, in_run[1:], key[1:], n * da.shape[1], 0.0).reshape(da.shape[1], n).T
+    total = sg.total(commanded.astype(float), sd, n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        per_joint = np.where(total >= 3, longest / total, 0.0)
+    per_joint[:, flicker] = 0.0
     out = per_joint.max(axis=1, initial=0.0)
     out[sg.counts(f.seg, n) < 3] = np.nan
     return out
@@ -88,10 +93,10 @@ def _unpaired(f: Frames) -> np.ndarray:
     n, resp = f.n, f.response
     da, sd = f.actions.steps
     ds, _ = f.states.steps
-    command = np.where(resp.velocity[sd], np.abs(resp.command), np.abs(da))
-    p95 = sg.quantile(command, sd, n, 0.95)
+    command = np.where(sg.per_row(resp.velocity, sd), np.abs(resp.command), np.abs(da))
+    p95 = sg.per_row(sg.quantile(command, sd, n, 0.95), sd)
     with np.errstate(invalid="ignore"):
-        commanded = ((command >= MOVING_FRACTION * p95[sd]) & (p95[sd] > 0)).any(axis=1)
+        commanded = ((command >= MOVING_FRACTION * p95) & (p95 > 0)).any(axis=1)
     total = sg.total(commanded.astype(float), sd, n)
     first = sg.first_in_episode(sd)
     frame = np.flatnonzero(f.seg[1:] == f.seg[:-1]) + 1  # the frame each step ends on
@@ -115,9 +120,7 @@ def _unpaired(f: Frames) -> np.ndarray:
             out = np.maximum(out, np.where(total >= 3, longest / total, 0.0))
     # A position target: a joint resting while the others move holds its value with its own target
     # unchanged, and which command is its own the widths do not say. Unmeasured.
-    paired = resp.state_dim >= 0
-    velocity = (resp.velocity & paired).sum(axis=1) > paired.sum(axis=1) / 2
-    out[(sg.counts(f.seg, n) < 3) | ~velocity] = np.nan
+    out[(sg.counts(f.seg, n) < 3) | ~(resp.velocity_share() > 0.5)] = np.nan
     return out
 
 

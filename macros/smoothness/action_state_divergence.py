@@ -24,7 +24,7 @@ def action_state_divergence(f: Frames) -> np.ndarray:
     if a.shape != s.shape:
         return f.nan()
     centre = sg.mean(s, seg, n)
-    spread = sg.mean(sg.row_norm(s - centre[seg]), seg, n)
+    spread = sg.mean(sg.row_norm(s - sg.per_row(centre, seg)), seg, n)
     with np.errstate(invalid="ignore", divide="ignore"):
         out = sg.mean(sg.row_norm(a - s), seg, n) / spread
     out[(sg.counts(seg, n) < 2) | ~(spread > 0)] = np.nan

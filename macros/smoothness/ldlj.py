@@ -31,7 +31,7 @@ def ldlj_batch(b: Batch) -> np.ndarray:
     n, seg, t, v = b.n, b.seg, b.t, b.x
     c = sg.counts(seg, n)
     dt, dts = sg.diff(t, seg)
-    bad = (c < 4) | (sg.reduce(np.maximum, (~np.all(np.isfinite(v), axis=1)).astype(float), seg, n, 0.0) > 0)
+    bad = (c < 4) | ~sg.all_finite(v, seg, n)
     bad |= sg.reduce(np.maximum, (dt <= 0).astype(float), dts, n, 0.0) > 0
     duration = sg.reduce(np.maximum, t, seg, n) - sg.reduce(np.minimum, t, seg, n) + sg.median(dt, dts, n)
     peak = sg.reduce(np.maximum, speed(v), seg, n)

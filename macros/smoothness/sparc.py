@@ -57,19 +57,23 @@ def sparc_batch(b: Batch, padding: int = PADDING, cutoff_hz: float = CUTOFF_HZ,
         block[e, r] = s[np.repeat(starts[ids], c[ids]) + r]
         magnitude = np.abs(np.fft.rfft(block, int(size), axis=1))
         magnitude /= magnitude.max(axis=1, keepdims=True)
-        for rate in np.unique(fs[ids]):  # episodes at one rate share a frequency axis
-            rows = np.flatnonzero(fs[ids] == rate)
-            freq = np.fft.rfftfreq(int(size), d=1.0 / rate)
-            band = freq <= min(cutoff_hz, rate / 2)
-            f, m = freq[band], magnitude[rows][:, band]
+        # Each episode's frequency axis is its rate's (np.fft.rfftfreq's k / (size d)). Episodes whose
+        # band, 0 Hz to the cut-off, holds as many bins are taken together: their rates differ in
+        # the last digits (the median of float32 timestamps), their band's length rarely.
+        spacing = 1.0 / (size * (1.0 / fs[ids]))
+        k = np.arange(int(size) // 2 + 1)
+        in_band = (k[None, :] * spacing[:, None] <= np.minimum(cutoff_hz, fs[ids] / 2)[:, None]).sum(axis=1)
+        for bins in np.unique(in_band):
+            rows = np.flatnonzero(in_band == bins)
+            f, m = k[None, :bins] * spacing[rows][:, None], magnitude[rows, :bins]
             above = m >= threshold
             first = np.argmax(above, axis=1)
             last = m.shape[1] - 1 - np.argmax(above[:, ::-1], axis=1)
-            span = f[last] - f[first]
+            span = np.take_along_axis(f, last[:, None], 1)[:, 0] - np.take_along_axis(f, first[:, None], 1)[:, 0]
             idx = np.arange(m.shape[1] - 1)
             inside = (idx[None, :] >= first[:, None]) & (idx[None, :] < last[:, None])
             with np.errstate(invalid="ignore", divide="ignore"):
-                df = np.diff(f)[None, :] / span[:, None]
+                df = np.diff(f, axis=1) / span[:, None]
                 arc = np.where(inside, np.hypot(df, np.diff(m, axis=1)), 0.0).sum(axis=1)
             out[ids[rows]] = np.where(span > 0, -arc, 0.0)
     return out

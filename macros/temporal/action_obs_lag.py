@@ -35,14 +35,14 @@ def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
     width = f.action.shape[1]
     va, sv = f.actions.steps
     vs, _ = f.states.steps
-    centred_a, centred_s = va - sg.mean(va, sv, n)[sv], vs - sg.mean(vs, sv, n)[sv]
+    centred_a, centred_s = va - sg.per_row(sg.mean(va, sv, n), sv), vs - sg.per_row(sg.mean(vs, sv, n), sv)
     std_a = np.sqrt(sg.mean(centred_a**2, sv, n))
     std_s = np.sqrt(sg.mean(centred_s**2, sv, n))
     usable = (std_a > 0) & (std_s > 0)  # (n, width): a dimension that never moves tells nothing
     with np.errstate(invalid="ignore", divide="ignore"):
         # x / inf is 0: a dimension that is not usable contributes nothing
-        za = centred_a / np.where(usable, std_a, np.inf)[sv]
-        zs = centred_s / np.where(usable, std_s, np.inf)[sv]
+        za = centred_a / sg.per_row(np.where(usable, std_a, np.inf), sv)
+        zs = centred_s / sg.per_row(np.where(usable, std_s, np.inf), sv)
     rows = sg.counts(sv, n)
     max_lag = np.minimum(int(round(fps * max_lag_s)), rows // 2)
     best_lag = np.full(n, np.nan)
@@ -57,24 +57,30 @@ def action_obs_lag_batch(f: Frames, max_lag_s: float = MAX_LAG_S) -> np.ndarray:
             continue
         # Lags up to K need padding to length + K only (no wrap-around below K), not 2 * length.
         n_fft = fast_length(length + int(max_lag[ids].max(initial=0)) + 1)
-        # (episode, dimension, frame): the FFT runs along contiguous memory.
-        block_a = np.zeros((ids.size, width, length))
-        block_s = np.zeros((ids.size, width, length))
+        # Frames placed as whole rows (episode, frame, dimension), then turned to (episode,
+        # dimension, frame) so the FFT runs along contiguous memory: a scatter into the turned
+        # block directly took twice as long.
         lo, hi = starts[ids[0]], starts[ids[-1]] + rows[ids[-1]]
-        e = sv[lo:hi] - ids[0]
-        r = np.arange(lo, hi) - starts[sv[lo:hi]]
-        block_a[e, :, r], block_s[e, :, r] = za[lo:hi], zs[lo:hi]
-        spectrum = np.conj(np.fft.rfft(block_a, n_fft, axis=2)) * np.fft.rfft(block_s, n_fft, axis=2)
+        at = (sv[lo:hi] - ids[0]) * length + np.arange(lo, hi) - sg.per_row(starts, sv[lo:hi])
+        block_a, block_s = (_turned(z[lo:hi], at, ids.size, length) for z in (za, zs))
+        spectrum = np.conj(np.fft.rfft(block_a, n_fft, axis=2))
+        spectrum *= np.fft.rfft(block_s, n_fft, axis=2)  # in place: no third spectrum-sized array
         cross = np.fft.irfft(spectrum.sum(axis=1), n_fft, axis=1)  # cross[e, k] = sum_t a[t] s[t+k]
         k = np.arange(int(max_lag[ids].max(initial=0)) + 1)
         with np.errstate(invalid="ignore", divide="ignore"):
             score = cross[:, k] / (rows[ids][:, None] - k[None, :])
         score[k[None, :] > max_lag[ids][:, None]] = -np.inf
         best_lag[ids] = np.argmax(score, axis=1)
-    finite = sg.reduce(np.minimum, (np.all(np.isfinite(f.action), axis=1)
-                                    & np.all(np.isfinite(f.state), axis=1)).astype(float), seg, n, 1.0) > 0
+    finite = sg.all_finite(f.action, seg, n) & sg.all_finite(f.state, seg, n)
     best_lag[(sg.counts(seg, n) < 8) | ~finite | ~usable.any(axis=1)] = np.nan
     return best_lag
+
+
+def _turned(values: np.ndarray, at: np.ndarray, episodes: int, length: int) -> np.ndarray:
+    """(episodes, width, length) zeros with ``values``' rows at the flat frame positions ``at``."""
+    block = np.zeros((episodes * length, values.shape[1]))
+    block[at] = values
+    return np.ascontiguousarray(block.reshape(episodes, length, -1).transpose(0, 2, 1))
 
 
 def compute_action_obs_lag(action, state, fps: float) -> float:

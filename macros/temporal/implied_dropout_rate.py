@@ -42,7 +42,7 @@ def implied_dropout_rate(f: Frames) -> np.ndarray:
     c = sg.counts(seg, n)
     out = missing / np.maximum(c + missing, 1)
     out[~(p95 > 0)] = 0.0
-    finite = sg.reduce(np.minimum, np.all(np.isfinite(x), axis=1).astype(float), seg, n, 1.0) > 0
+    finite = sg.all_finite(x, seg, n)
     out[(c < 4) | ~finite] = np.nan
     return out
 

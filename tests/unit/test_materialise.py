@@ -248,13 +248,40 @@ def test_many_files_are_read_through_a_glob_that_matches_exactly_them(make_datas
     assert catalog.files_glob(files) is None  # as many files as the limit: named
 
 
+def _without_statistics(files) -> None:
+    for f in files:  # as a writer that keeps no statistics leaves them
+        pq.write_table(pq.read_table(f), f, write_statistics=False)
+
+
 def test_the_landing_counts_frames_a_group_of_files_at_a_time_with_the_same_episodes(make_dataset, monkeypatch):
     from calibra.adapters import lerobot
 
     root = make_dataset(n_episodes=5, defects={"dropped_frames": 0.4}, seed=4)
+    _without_statistics(sorted((root / "data").rglob("*.parquet")))  # every file is then read
     whole = lerobot.land(root, str(root)).episodes
     monkeypatch.setattr(lerobot, "FILES_PER_QUERY", 2)  # 5 episode files: three queries
     assert lerobot.land(root, str(root)).episodes.equals(whole)
+
+
+def test_footer_statistics_stand_for_reading_one_episode_files(make_dataset, monkeypatch):
+    # A file of one episode whose footer bounds its rows, times and index is not opened again
+    # (0.4 s of a 2,000-file audit); a file without statistics is read, and both give one table.
+    from calibra.adapters import lerobot
+
+    root = make_dataset(n_episodes=5, defects={"dropped_frames": 0.4, "jitter": 0.3}, seed=4)
+    files = sorted((root / "data").rglob("*.parquet"))
+    read, query = [], lerobot.frames_query
+    monkeypatch.setattr(lerobot, "frames_query", lambda sql, some: read.extend(some) or query(sql, some))
+    from_footers = lerobot.land(root, str(root))
+    assert read == []
+    _without_statistics(files[1:2])
+    mixed = lerobot.land(root, str(root))
+    assert read == files[1:2]
+    _without_statistics(files)
+    from_rows = lerobot.land(root, str(root))
+    assert from_footers.episodes.drop_columns("source_key").equals(from_rows.episodes.drop_columns("source_key"))
+    assert mixed.episodes.drop_columns("source_key").equals(from_rows.episodes.drop_columns("source_key"))
+    assert [f.message for f in from_footers.findings] == [f.message for f in from_rows.findings]
 
 
 def test_files_of_one_schema_share_one_schema_object(tmp_path):
@@ -265,7 +292,7 @@ def test_files_of_one_schema_share_one_schema_object(tmp_path):
     files = sorted((root / "data").rglob("*.parquet"))
     (tmp_path / "broken.parquet").write_bytes(b"not parquet")
     results = read_schemas([*files, tmp_path / "broken.parquet"])
-    schemas = [s for s, _ in results[:-1]]
+    schemas = [s for s, _, _ in results[:-1]]
     assert len(files) == 4 and all(s is schemas[0] for s in schemas)
     assert results[-1][0] is None and results[-1][1]
 
