@@ -38,4 +38,9 @@ def profile(
         common.print_json({**result, "path": str(path)})
         return
     common.out.print(f"reference {name}: {result['n_episodes']} episodes, {len(result['metrics'])} metrics")
+    read = result["control_mode_read"]
+    if result["control_mode"] not in CONTROL_MODES and read:
+        common.out.print(f"control mode: not recorded; the frames read {read['mode']} ({read['velocity_episodes']} "
+                         f"of {read['episodes']} episodes read velocity): pass --control-mode {read['mode']} "
+                         "to record it")
     common.out.print(f"written    {path}")

@@ -60,7 +60,10 @@ def profile(cat: Catalog, name: str, control_mode: str | None = None, descriptio
         "format": info["format"],
         "format_version": info["format_version"],
         "robot": info.get("robot"),
+        # What the user or the source says: the mode other datasets compared with this reference
+        # are scored by. What the frames show is this dataset's own evidence, kept beside it.
         "control_mode": control_mode or info.get("control_mode") or "unknown",
+        "control_mode_read": info.get("control_mode_read"),
         "fps": info["fps"],
         "action_dim": info.get("action_dim"),
         "state_dim": info.get("state_dim"),

@@ -45,6 +45,19 @@ def test_a_position_servo_reads_position_and_a_velocity_command_reads_velocity(m
     assert abs(points["vel_disc_rate"] - expected) < 1e-9
 
 
+def test_a_profile_keeps_the_reading_beside_the_mode_it_was_told(tmp_path, home):
+    # The reading is the dataset's evidence; only a mode someone states is what datasets compared
+    # with the reference are scored by (a read mode there would override their own reading).
+    root = _velocity_commanded(tmp_path / "velocity")
+    told = CliRunner().invoke(app, ["profile", str(root), "--name", "told", "--control-mode", "velocity", "--json"])
+    guessed = CliRunner().invoke(app, ["profile", str(root), "--name", "guessed"])
+    assert told.exit_code == 0 and guessed.exit_code == 0, guessed.output
+    told, saved = json.loads(told.stdout), json.loads((home / "references" / "guessed.json").read_text())
+    assert told["control_mode"] == "velocity" and told["control_mode_read"]["mode"] == "velocity"
+    assert saved["control_mode"] == "unknown" and saved["control_mode_read"] == told["control_mode_read"]
+    assert "the frames read velocity" in guessed.stdout and "--control-mode velocity" in guessed.stdout
+
+
 def test_a_state_that_never_moves_says_nothing(tmp_path):
     episodes = simulate_dataset(6, 80, 4, 50.0, 0, defects={})
     for ep in episodes:
