@@ -78,6 +78,8 @@ def main() -> None:
     ap.add_argument("data", type=Path, help="the dataset to audit")
     ap.add_argument("--workspace", type=Path, help="an empty workspace to audit in (default: a temporary one)")
     ap.add_argument("--out", type=Path, help="also write the JSON here")
+    ap.add_argument("--workers", type=int, help="threads computing the Python metrics (default: the engine's)")
+    ap.add_argument("--chunk-frames", type=int, help="frames per chunk of the frames pass (default: the engine's)")
     args = ap.parse_args()
     if not Path("/proc/self/clear_refs").exists():
         sys.exit("memory_stages.py needs Linux's /proc/self/clear_refs")
@@ -91,8 +93,10 @@ def main() -> None:
     cli._tune_malloc()  # before anything loads pyarrow, as the command does
     import calibra.adapters.lerobot as lerobot
     import calibra.engine.open as engine
-    from calibra.engine import materialise
+    from calibra.engine import kernels, materialise
 
+    materialise.WORKERS = args.workers or materialise.WORKERS
+    kernels.CHUNK_FRAMES = args.chunk_frames or kernels.CHUNK_FRAMES
     stages = Stages()
     stages.wrap(engine.landing, "land")
     for name in ("_read_footers", "_episode_frames"):
@@ -119,6 +123,7 @@ def main() -> None:
             shutil.rmtree(workspace, ignore_errors=True)
     stages.peaks["report"] = high_water_mb()
     emit({"params": params(args), "machine": machine(), "exit_code": code,
+          "workers": materialise.WORKERS, "chunk_frames": kernels.CHUNK_FRAMES,
           "seconds": round(time.perf_counter() - started, 2),
           "peak_mb": max(stages.peaks.values()),
           "stages": {k: {"peak_mb": round(v, 1), **({"seconds": round(stages.seconds[k], 2)}

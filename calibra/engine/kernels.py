@@ -22,10 +22,13 @@ from calibra.lazy import np, pa
 from calibra.metrics import segments as sg
 from calibra.metrics.frames import Constants, Frames, Options
 
-# Frames per chunk: the fastest measured (every Python metric over 1M frames of 14-D actions and
-# states: 4.1 s of CPU at 16k, 4.3 s at 32k, 4.8 s at 4k, 5.4 s at 65k): a chunk's float64
-# temporaries, a few MB, stay in the CPU's caches, and numpy's per-call overhead is still small.
-CHUNK_FRAMES = 16384
+# Frames per chunk. On one thread 16k was the fastest (every Python metric over 1M frames of 14-D
+# actions and states: 4.1 s of CPU at 16k, 4.3 s at 32k, 4.8 s at 4k, 5.4 s at 65k); in the audit,
+# on two threads that meet at the GIL between numpy's calls, fewer and longer calls pay: a cold
+# audit's frames pass took 3.5-3.75 s at 24k against 3.9 s at 16k and 3.4-3.45 s at 32k, whose
+# peak (405-418 MB at 1M frames) passes the 400 MB asked; 24k held 363-372 MB, 16k 334-336 MB
+# (experiments/memory_stages.py --chunk-frames).
+CHUNK_FRAMES = 24576
 ROLES = ("action", "state")
 MOMENTS = ("count", "min", "max", "mean", "m2")
 # This file decides what the metrics receive: a change to it makes every materialised value stale.
@@ -185,12 +188,13 @@ def _batches(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes: l
 
 
 def read_chunks(con: duckdb.DuckDBPyConnection, roles: tuple[str, ...], episodes: list[int] | None,
-                ordered: bool = False, chunk_frames: int = CHUNK_FRAMES,
+                ordered: bool = False, chunk_frames: int | None = None,
                 extra: tuple[str, ...] = (), scans: list[dict] | None = None) -> Iterator[Chunk]:
     """Chunks of about ``chunk_frames`` frames of whole episodes from the ``steps`` view, or from
     its files a group at a time (``scans``), with the ``extra`` columns as Arrow arrays; raises
     Unordered (before or after some chunks) when the rows are not episode by episode in frame
     order and ``ordered`` is False."""
+    chunk_frames = chunk_frames or CHUNK_FRAMES  # read at the call: experiments/memory_stages.py sets it
     pieces: list[_Frames] = []
     rows, last, widths = 0, None, {r: None for r in ROLES}
     for batch in _batches(con, roles, episodes, ordered, max(BATCH_ROWS, chunk_frames), extra, scans):
