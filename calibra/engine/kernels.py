@@ -24,10 +24,10 @@ from calibra.metrics.frames import Constants, Frames, Options
 
 # Frames per chunk. On one thread 16k was the fastest (every Python metric over 1M frames of 14-D
 # actions and states: 4.1 s of CPU at 16k, 4.3 s at 32k, 4.8 s at 4k, 5.4 s at 65k); in the audit,
-# on two threads that meet at the GIL between numpy's calls, fewer and longer calls pay: a cold
-# audit's frames pass took 3.5-3.75 s at 24k against 3.9 s at 16k and 3.4-3.45 s at 32k, whose
-# peak (405-418 MB at 1M frames) passes the 400 MB asked; 24k held 363-372 MB, 16k 334-336 MB
-# (experiments/memory_stages.py --chunk-frames).
+# on two threads that meet at the GIL between numpy's calls, fewer and longer calls pay: in six
+# alternating pairs of cold audits the frames pass took 4.21 s on average at 24k against 4.54 s
+# at 16k, at 363-374 MB against 327-345 MB; 32k passed the 400 MB asked (395-411 MB)
+# (experiments/memory_stages.py --chunk-frames; experiments/results/engine_settings/).
 CHUNK_FRAMES = 24576
 ROLES = ("action", "state")
 MOMENTS = ("count", "min", "max", "mean", "m2")
