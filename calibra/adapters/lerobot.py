@@ -1,8 +1,10 @@
 """LeRobot datasets, codebase v2.0 / v2.1 (one Parquet per episode) and v3.0 (chunked files).
 
 Nothing is copied: the steps view reads the source Parquet directly with the feature columns
-renamed. Landing reads only the footers, the episode_index / frame_index / timestamp columns and
-the widths of action and state, and compares what it finds with what meta/ declares.
+renamed. Landing reads the footers, and the episode_index / frame_index / timestamp / index
+columns only of the files whose footer's statistics do not already bound them for one episode
+(v2.x files as pyarrow writes them need no read; v3.0's files hold many episodes), and compares
+what it finds with what meta/ declares.
 """
 
 from __future__ import annotations
