@@ -43,16 +43,16 @@ def stuck_joint_fraction(f: Frames) -> np.ndarray:
     first = sg.first_in_episode(sd)
     flicker = _rounding_only(f.constants.state_low, f.constants.state_high, da.shape[1])
     # Runs of an unchanging state, broken by any change and by every episode start, numbered joint
-    # after joint: then every joint's runs are counted by one bincount, not one per joint.
+    # after joint, so that one _longest_run counts every joint's: run r of joint d lies in one
+    # episode, labelled d * n + episode (non-decreasing in r).
+    width = da.shape[1]
     heads = ~still
     heads |= first[:, None]
     run = np.cumsum(heads.T, axis=1)  # (D, steps): joint by joint, each from 1
     run += np.r_[0, np.cumsum(run[:, -1])[:-1]][:, None] if run.size else 0
-    in_run = np.bincount(run.reshape(-1), weights=(commanded & still).T.reshape(-1).astype(float))
-    # Run r of joint d lies in one episode: key d * n + episode, non-decreasing in r.
-    key = np.zeros(in_run.size, dtype=np.int64)
-    key[run.reshape(-1)] = (np.arange(da.shape[1])[:, None] * n + sd[None, :]).reshape(-1)
-    longest = sg.reduce(np.maximum, in_run[1:], key[1:], n * da.shape[1], 0.0).reshape(da.shape[1], n).T
+    label = np.arange(width)[:, None] * n + sd[None, :]
+    longest = _longest_run(run.reshape(-1), (commanded & still).T.reshape(-1).astype(float), label.reshape(-1),
+                           n * width).reshape(width, n).T
     total = sg.total(commanded.astype(float), sd, n)
     with np.errstate(invalid="ignore", divide="ignore"):
         per_joint = np.where(total >= 3, longest / total, 0.0)
